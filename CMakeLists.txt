@@ -1,0 +1,62 @@
+cmake_minimum_required(VERSION 3.25)
+project(quadgnc VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Optimal constrained guidance and control of quadrotors")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(QUADGNC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(QUADGNC_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(QUADGNC_BUILD_BENCH "Build the Google Benchmark targets" ON)
+option(QUADGNC_BUILD_PYTHON "Build the pybind11 module" OFF)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(fmt REQUIRED)
+
+include(cmake/QuadgncLayers.cmake)
+
+# Layers of the GNC loop. Each is its own static library and may link only
+# the layers named after DEPS: the dependency direction is enforced by the
+# linker, not only by convention (see docs/architecture.md).
+quadgnc_layer(math)
+quadgnc_layer(opt)
+quadgnc_layer(model    DEPS math)
+quadgnc_layer(sim      DEPS model math)
+quadgnc_layer(control  DEPS model math)
+quadgnc_layer(nav      DEPS model math)
+quadgnc_layer(guidance DEPS opt model math)
+quadgnc_layer(flight   DEPS guidance control nav sim opt model math)
+quadgnc_layer(app      DEPS flight guidance control nav sim opt model math
+                       EXTERNAL tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json fmt::fmt)
+
+# The umbrella library users link against.
+add_library(quadgnc INTERFACE)
+target_link_libraries(quadgnc INTERFACE quadgnc_app)
+
+add_subdirectory(apps/quadgnc)
+
+if(QUADGNC_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  add_subdirectory(tests)
+endif()
+
+if(QUADGNC_BUILD_BENCH)
+  find_package(benchmark QUIET)
+  if(benchmark_FOUND)
+    add_subdirectory(bench)
+  endif()
+endif()
+
+if(QUADGNC_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()

@@ -1,0 +1,6 @@
+file(GLOB cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(quadgnc_cli ${cli_sources})
+set_target_properties(quadgnc_cli PROPERTIES OUTPUT_NAME quadgnc)
+target_link_libraries(quadgnc_cli PRIVATE quadgnc CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
+target_compile_options(quadgnc_cli PRIVATE ${QUADGNC_WARNINGS})
+install(TARGETS quadgnc_cli RUNTIME DESTINATION bin)

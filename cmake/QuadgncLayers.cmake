@@ -1,0 +1,44 @@
+# quadgnc_layer(NAME [DEPS layer...] [EXTERNAL target...])
+#
+# One static library per layer, built from src/NAME/*.cpp, exporting
+# include/ as its public include directory. A layer with no sources yet is an
+# INTERFACE library so that the tree can grow one layer at a time.
+set(QUADGNC_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+
+function(quadgnc_layer name)
+  cmake_parse_arguments(L "" "" "DEPS;EXTERNAL" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${name}/*.cpp)
+  set(target quadgnc_${name})
+  list(TRANSFORM L_DEPS PREPEND quadgnc_ OUTPUT_VARIABLE deps)
+  if(sources)
+    add_library(${target} STATIC ${sources})
+    target_include_directories(${target} PUBLIC ${PROJECT_SOURCE_DIR}/include)
+    target_link_libraries(${target} PUBLIC ${deps} Eigen3::Eigen ${L_EXTERNAL})
+    target_compile_options(${target} PRIVATE ${QUADGNC_WARNINGS})
+    set_target_properties(${target} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  else()
+    add_library(${target} INTERFACE)
+    target_include_directories(${target} INTERFACE ${PROJECT_SOURCE_DIR}/include)
+    target_link_libraries(${target} INTERFACE ${deps} Eigen3::Eigen ${L_EXTERNAL})
+  endif()
+endfunction()
+
+# quadgnc_layer_tests(NAME) -> executable test_NAME from tests/NAME/*_test.cpp
+function(quadgnc_layer_tests name)
+  file(GLOB sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/${name}/*_test.cpp)
+  if(NOT sources)
+    return()
+  endif()
+  set(target test_${name})
+  add_executable(${target} ${sources})
+  target_link_libraries(${target} PRIVATE quadgnc_${name} quadgnc_test_support GTest::gtest_main)
+  target_compile_options(${target} PRIVATE ${QUADGNC_WARNINGS})
+  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60
+                       PROPERTIES LABELS ${name}
+                       WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+endfunction()
+
+if(QUADGNC_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()

@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# Install what is missing, build, and run the whole test suite.
+#   scripts/test.sh             release build in build/
+#   scripts/test.sh --sanitize  AddressSanitizer + UBSan build in build-asan/
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+"$root/scripts/install-deps.sh"
+if [ "${1:-}" = "--sanitize" ]; then
+  QUADGNC_BUILD_TYPE=RelWithDebInfo "$root/scripts/build.sh" "$root/build-asan" \
+    -DQUADGNC_SANITIZE=ON -DQUADGNC_BUILD_BENCH=OFF
+  export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+  ctest --test-dir "$root/build-asan" --output-on-failure -j "$(nproc)" --timeout 600
+else
+  "$root/scripts/build.sh" "$root/build"
+  ctest --test-dir "$root/build" --output-on-failure -j "$(nproc)" --timeout 600
+fi

@@ -1,0 +1,17 @@
+# Shared helpers for the test suites (allocation counter, numeric checks).
+file(GLOB support_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
+add_library(quadgnc_test_support STATIC ${support_sources})
+target_include_directories(quadgnc_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(quadgnc_test_support PUBLIC Eigen3::Eigen GTest::gtest)
+
+foreach(layer math opt model sim control nav guidance flight app)
+  quadgnc_layer_tests(${layer})
+endforeach()
+
+# End-to-end tests of the command-line program.
+file(GLOB cli_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.sh)
+foreach(script ${cli_tests})
+  get_filename_component(stem ${script} NAME_WE)
+  add_test(NAME cli.${stem} COMMAND bash ${script} $<TARGET_FILE:quadgnc_cli> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(cli.${stem} PROPERTIES LABELS cli)
+endforeach()
