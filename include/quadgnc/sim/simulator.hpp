@@ -1,0 +1,129 @@
+#pragma once
+// 6-DOF rigid-body simulator of an n-rotor vehicle (thesis 5.2).
+//
+// State: p_local (m), v_local (m/s), q_local_body (unit, w x y z), w_body
+// (rad/s) and the actual rotor forces f_rotor_N (motor states).
+// Equations (local frame x north, y west, z up; body frame as in
+// model/vehicle_params.hpp):
+//   m dv_local/dt = R_local_body [0, 0, sum f_i] - m g e_z + F_dist_local(t) + F_ground
+//   dp_local/dt   = v_local
+//   I dw_body/dt  = tau_body + tau_dist_body(t) - w_body x I w_body       (5.14)
+//   dq/dt         = 0.5 q (x) (0, w_body)
+//   df_i/dt       = (sat(f_cmd_i) - f_i) / tau_m      (tau_m = 0: f_i = sat(f_cmd_i))
+// with tau_body = rows 2-4 of B_zm f (model/allocation.hpp) from the ACTUAL
+// rotor forces and sat() the clamp to [f_min, f_max].
+//
+// Integration: classic fixed-step RK4 at options.rate_hz (default 1 kHz),
+// rotor commands held over the step, the quaternion renormalised after each
+// step. Deterministic (no randomness at run time) and allocation-free per
+// step (fixed-capacity Eigen storage).
+//
+// Ground contact (the plane z = 0; the vehicle never goes below it), a
+// point contact at the centre of mass:
+//   * after each step, if z < 0 then z = 0 and a downward v_z is zeroed
+//     (perfectly inelastic touchdown);
+//   * during a step that starts on the ground (z <= 0), whenever the net
+//     vertical force is downward the ground reaction cancels it, and the
+//     horizontal velocity is damped by a viscous friction
+//     F_xy = -m c v_xy (c = options.ground_damping_per_s);
+//   * attitude and rates are not constrained (a real vehicle would also be
+//     levelled by its legs; the attitude loop is responsible here).
+// Disturbances (sim/disturbance.hpp) are evaluated at the RK4 stage times.
+//
+// step_wrench() integrates a given body-frame wrench (force_body_N,
+// torque_body_Nm, at the centre of mass) directly, bypassing the rotors (whose
+// states are left unchanged), for open-loop replay: then
+//   m dv/dt = R_local_body force_body - m g e_z + F_dist + F_ground.
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "quadgnc/model/allocation.hpp"
+#include "quadgnc/model/vehicle_params.hpp"
+#include "quadgnc/sim/disturbance.hpp"
+
+namespace quadgnc::sim {
+
+struct RigidBodyState {
+  Eigen::Vector3d p_local = Eigen::Vector3d::Zero();
+  Eigen::Vector3d v_local = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond q_local_body = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d w_body = Eigen::Vector3d::Zero();
+};
+
+struct SimulatorOptions {
+  double rate_hz = 1000.0;  ///< integration rate; dt = 1 / rate_hz
+  bool gravity = true;
+  bool ground_contact = true;
+  double ground_damping_per_s = 10.0;  ///< horizontal viscous friction on the ground
+  /// Throws InputError ("sim.rate_hz", "sim.ground_damping_per_s").
+  void validate() const;
+};
+
+class Simulator {
+ public:
+  /// Validates params and options (throws InputError). Starts at rest at the
+  /// origin, level, rotors at f_min, t = 0.
+  explicit Simulator(const model::VehicleParams& params, const SimulatorOptions& options = {});
+
+  /// Sets the state and time; rotor forces to f_rotor_N (clamped to the
+  /// limits) or, without it, to f_min. Throws InputError when the state is
+  /// not finite or q has zero norm (q is normalised).
+  void reset(const RigidBodyState& state, double t_s = 0.0);
+  void reset(const RigidBodyState& state, const model::RotorVector& f_rotor_N, double t_s = 0.0);
+
+  void set_disturbances(const Disturbances& d) { dist_ = d; }
+  [[nodiscard]] const Disturbances& disturbances() const noexcept { return dist_; }
+
+  /// One step dt with rotor force commands (size n, N). Allocation-free.
+  void step(const model::RotorVector& f_cmd_N);
+  /// One step dt with a body wrench, bypassing the rotors. Allocation-free.
+  void step_wrench(const Eigen::Vector3d& force_body_N, const Eigen::Vector3d& torque_body_Nm);
+
+  [[nodiscard]] const RigidBodyState& state() const noexcept { return x_; }
+  [[nodiscard]] const model::RotorVector& rotor_forces_N() const noexcept { return f_; }
+  [[nodiscard]] double time_s() const noexcept { return t_; }
+  [[nodiscard]] double dt_s() const noexcept { return dt_; }
+  [[nodiscard]] long long step_count() const noexcept { return steps_; }
+  /// True when the vehicle sits on the ground plane (z <= 0).
+  [[nodiscard]] bool on_ground() const noexcept;
+  [[nodiscard]] const model::Allocator& allocator() const noexcept { return alloc_; }
+  [[nodiscard]] const model::VehicleParams& params() const noexcept { return params_; }
+
+  /// Rotational kinetic energy 0.5 w^T I w (J).
+  [[nodiscard]] double rotational_energy_J() const;
+  /// Angular momentum about the centre of mass, local frame: R I w (kg m^2/s).
+  [[nodiscard]] Eigen::Vector3d angular_momentum_local() const;
+
+ private:
+  // Packed state: p(3) v(3) q(4: w x y z) w(3) f(n).
+  static constexpr int kMaxPacked = 13 + model::kMaxRotors;
+  using Packed = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, kMaxPacked, 1>;
+  struct Input {
+    bool rotors = true;
+    model::RotorVector f_cmd;  // saturated command (rotors == true)
+    Eigen::Vector3d force_body_N = Eigen::Vector3d::Zero();
+    Eigen::Vector3d torque_body_Nm = Eigen::Vector3d::Zero();
+  };
+
+  void pack(Packed& X) const;
+  void unpack(const Packed& X);
+  void derivative(double t, const Packed& X, const Input& u, bool contact, Packed& dX) const;
+  void integrate(const Input& u);
+
+  model::VehicleParams params_;
+  SimulatorOptions opt_;
+  model::Allocator alloc_;
+  Eigen::Matrix3d I_, I_inv_;
+  double dt_;
+  Disturbances dist_;
+  RigidBodyState x_;
+  model::RotorVector f_;
+  double t_ = 0.0;
+  double t0_ = 0.0;
+  long long steps_ = 0;
+  // RK4 work space (fixed capacity; sized once).
+  Packed X_, k1_, k2_, k3_, k4_, tmp_;
+  Input input_;
+};
+
+}  // namespace quadgnc::sim

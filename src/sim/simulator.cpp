@@ -1,0 +1,184 @@
+#include "quadgnc/sim/simulator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "quadgnc/error.hpp"
+#include "quadgnc/math/rotation.hpp"
+
+namespace quadgnc::sim {
+
+void SimulatorOptions::validate() const {
+  if (!std::isfinite(rate_hz) || rate_hz <= 0.0) {
+    throw InputError("sim.rate_hz",
+                     "must be positive and finite (got " + std::to_string(rate_hz) + ")");
+  }
+  if (!std::isfinite(ground_damping_per_s) || ground_damping_per_s < 0.0) {
+    throw InputError("sim.ground_damping_per_s", "must be finite and >= 0");
+  }
+}
+
+namespace {
+const model::VehicleParams& validated(const model::VehicleParams& p, const SimulatorOptions& o) {
+  p.validate();
+  o.validate();
+  return p;
+}
+}  // namespace
+
+Simulator::Simulator(const model::VehicleParams& params, const SimulatorOptions& options)
+    : params_(validated(params, options)),
+      opt_(options),
+      alloc_(params_),
+      I_(params_.inertia_kgm2),
+      I_inv_(params_.inertia_kgm2.inverse()),
+      dt_(1.0 / options.rate_hz) {
+  const int n = params_.rotor_count;
+  const int np = 13 + n;
+  X_.resize(np);
+  k1_.resize(np);
+  k2_.resize(np);
+  k3_.resize(np);
+  k4_.resize(np);
+  tmp_.resize(np);
+  input_.f_cmd.resize(n);
+  f_.resize(n);
+  reset(RigidBodyState{});
+}
+
+void Simulator::reset(const RigidBodyState& s, double t_s) {
+  model::RotorVector f(params_.rotor_count);
+  f.setConstant(params_.rotor_force_min_N);
+  reset(s, f, t_s);
+}
+
+void Simulator::reset(const RigidBodyState& s, const model::RotorVector& f_rotor_N, double t_s) {
+  if (!s.p_local.allFinite()) throw InputError("state.p_local", "must be finite");
+  if (!s.v_local.allFinite()) throw InputError("state.v_local", "must be finite");
+  if (!s.w_body.allFinite()) throw InputError("state.w_body", "must be finite");
+  if (!s.q_local_body.coeffs().allFinite() || s.q_local_body.norm() < 1e-9) {
+    throw InputError("state.q_local_body", "must be finite with nonzero norm");
+  }
+  if (f_rotor_N.size() != params_.rotor_count || !f_rotor_N.allFinite()) {
+    throw InputError("state.f_rotor_N", "must hold rotor_count finite forces");
+  }
+  if (!std::isfinite(t_s)) throw InputError("state.t_s", "must be finite");
+  x_ = s;
+  x_.q_local_body.normalize();
+  if (opt_.ground_contact && x_.p_local.z() < 0.0) {
+    throw InputError("state.p_local", "z must be >= 0 with ground contact enabled");
+  }
+  f_ = f_rotor_N.cwiseMax(params_.rotor_force_min_N).cwiseMin(params_.rotor_force_max_N);
+  t_ = t_s;
+  t0_ = t_s;
+  steps_ = 0;
+}
+
+bool Simulator::on_ground() const noexcept { return opt_.ground_contact && x_.p_local.z() <= 0.0; }
+
+double Simulator::rotational_energy_J() const { return 0.5 * x_.w_body.dot(I_ * x_.w_body); }
+
+Eigen::Vector3d Simulator::angular_momentum_local() const {
+  return x_.q_local_body.toRotationMatrix() * (I_ * x_.w_body);
+}
+
+void Simulator::pack(Packed& X) const {
+  X.segment<3>(0) = x_.p_local;
+  X.segment<3>(3) = x_.v_local;
+  X.segment<4>(6) = math::to_wxyz(x_.q_local_body);
+  X.segment<3>(10) = x_.w_body;
+  X.tail(params_.rotor_count) = f_;
+}
+
+void Simulator::unpack(const Packed& X) {
+  x_.p_local = X.segment<3>(0);
+  x_.v_local = X.segment<3>(3);
+  x_.q_local_body = math::from_wxyz(X.segment<4>(6)).normalized();
+  x_.w_body = X.segment<3>(10);
+  f_ = X.tail(params_.rotor_count);
+}
+
+void Simulator::derivative(double t, const Packed& X, const Input& u, bool contact,
+                           Packed& dX) const {
+  const int n = params_.rotor_count;
+  const double m = params_.mass_kg;
+  const Eigen::Quaterniond q = math::from_wxyz(X.segment<4>(6));
+  const Eigen::Matrix3d R = math::rotation_from_quaternion(q.normalized());
+  const Eigen::Vector3d v = X.segment<3>(3);
+  const Eigen::Vector3d w = X.segment<3>(10);
+
+  Eigen::Vector3d F_body, tau_body;
+  if (u.rotors) {
+    const auto f = X.tail(n);
+    const Eigen::Vector4d wrench = alloc_.B_zm() * f;
+    F_body = Eigen::Vector3d(0.0, 0.0, wrench(0));
+    tau_body = wrench.tail<3>();
+    if (params_.motor_time_constant_s > 0.0) {
+      dX.tail(n) = (u.f_cmd - f) / params_.motor_time_constant_s;
+    } else {
+      dX.tail(n).setZero();  // forces set to the command at the step start
+    }
+  } else {
+    F_body = u.force_body_N;
+    tau_body = u.torque_body_Nm;
+    dX.tail(n).setZero();
+  }
+
+  Eigen::Vector3d F_local = R * F_body + dist_.force_local_N(t);
+  if (opt_.gravity) F_local.z() -= m * params_.gravity_mps2;
+  if (contact && F_local.z() < 0.0) {
+    F_local.z() = 0.0;  // ground reaction
+    F_local.x() -= m * opt_.ground_damping_per_s * v.x();
+    F_local.y() -= m * opt_.ground_damping_per_s * v.y();
+  }
+  const Eigen::Vector3d tau = tau_body + dist_.torque_body_Nm(t);
+
+  dX.segment<3>(0) = v;
+  dX.segment<3>(3) = F_local / m;
+  dX.segment<4>(6) = math::quaternion_derivative(q, w);
+  dX.segment<3>(10) = I_inv_ * (tau - w.cross(I_ * w));
+}
+
+void Simulator::integrate(const Input& u) {
+  bool contact = on_ground();
+  if (contact && x_.v_local.z() < 0.0) x_.v_local.z() = 0.0;
+  pack(X_);
+  const double h = dt_;
+  derivative(t_, X_, u, contact, k1_);
+  tmp_ = X_ + 0.5 * h * k1_;
+  derivative(t_ + 0.5 * h, tmp_, u, contact, k2_);
+  tmp_ = X_ + 0.5 * h * k2_;
+  derivative(t_ + 0.5 * h, tmp_, u, contact, k3_);
+  tmp_ = X_ + h * k3_;
+  derivative(t_ + h, tmp_, u, contact, k4_);
+  X_ += (h / 6.0) * (k1_ + 2.0 * k2_ + 2.0 * k3_ + k4_);
+  if (contact) {
+    // Reaction active throughout the step: no vertical motion into the ground.
+    if (X_(2) < 0.0) X_(2) = 0.0;
+  }
+  unpack(X_);
+  if (opt_.ground_contact && x_.p_local.z() < 0.0) {
+    x_.p_local.z() = 0.0;
+    if (x_.v_local.z() < 0.0) x_.v_local.z() = 0.0;
+  }
+  ++steps_;
+  t_ = t0_ + static_cast<double>(steps_) * dt_;
+}
+
+void Simulator::step(const model::RotorVector& f_cmd_N) {
+  input_.rotors = true;
+  input_.f_cmd = f_cmd_N.cwiseMax(params_.rotor_force_min_N).cwiseMin(params_.rotor_force_max_N);
+  if (params_.motor_time_constant_s <= 0.0) f_ = input_.f_cmd;
+  integrate(input_);
+}
+
+void Simulator::step_wrench(const Eigen::Vector3d& force_body_N,
+                            const Eigen::Vector3d& torque_body_Nm) {
+  input_.rotors = false;
+  input_.force_body_N = force_body_N;
+  input_.torque_body_Nm = torque_body_Nm;
+  integrate(input_);
+}
+
+}  // namespace quadgnc::sim
