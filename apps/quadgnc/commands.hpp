@@ -1,12 +1,23 @@
 #pragma once
 // One function per subcommand of the quadgnc program. Each adds its
-// subcommand (options and callback) to the application; the callback returns
-// through CLI::RuntimeError with a nonzero code on failure so that main()
-// prints one clear line and exits nonzero.
+// subcommand (options and callback) to the application. Errors propagate as
+// exceptions; main() prints one clear line and exits nonzero.
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "quadgnc/flight/flight.hpp"
 
 namespace quadgnc::cli {
 
 void add_simulate_command(CLI::App& app);
+void add_run_command(CLI::App& app);
+void add_plan_command(CLI::App& app);
+
+/// Writes log.csv and summary.json of a flight into out_dir.
+void write_run_outputs(const flight::FlightResult& result, const flight::FlightConfig& config,
+                       const std::string& out_dir);
+
+/// `plan --json` content of TBVP / tracking (mpc_plan.cpp).
+nlohmann::json mpc_plan_json(const flight::FlightConfig& config);
 
 }  // namespace quadgnc::cli

@@ -11,6 +11,8 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("quadgnc ") + quadgnc::kVersion);
   app.require_subcommand(1);
 
+  quadgnc::cli::add_run_command(app);
+  quadgnc::cli::add_plan_command(app);
   quadgnc::cli::add_simulate_command(app);
 
   try {

@@ -257,6 +257,20 @@ TableReader TableReader::table(std::string_view key) {
   return TableReader(t, field(key));
 }
 
+std::vector<TableReader> TableReader::tables(std::string_view key) {
+  std::vector<TableReader> out;
+  const toml::node* node = lookup(key);
+  if (node == nullptr) return out;
+  const auto* arr = node->as_array();
+  if (arr == nullptr) fail(key, "must be an array of tables ([[" + field(key) + "]])");
+  for (std::size_t i = 0; i < arr->size(); ++i) {
+    const auto* t = arr->get(i)->as_table();
+    if (t == nullptr) fail(key, "element " + std::to_string(i) + " must be a table");
+    out.emplace_back(t, field(key) + "[" + std::to_string(i) + "]");
+  }
+  return out;
+}
+
 void TableReader::finish() const {
   if (table_ == nullptr) return;
   for (const auto& [key, node] : *table_) {

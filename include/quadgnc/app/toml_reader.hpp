@@ -83,6 +83,9 @@ class TableReader {
   /// A sub-table (absent -> a reader over nothing).
   TableReader table(std::string_view key);
 
+  /// An array of tables (`[[gusts]]`); absent -> empty.
+  std::vector<TableReader> tables(std::string_view key);
+
   /// Rejects every key of this table that no getter asked for.
   void finish() const;
 

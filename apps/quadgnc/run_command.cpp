@@ -1,0 +1,84 @@
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include "commands.hpp"
+#include "quadgnc/app/flight_output.hpp"
+#include "quadgnc/app/scenario.hpp"
+#include "quadgnc/error.hpp"
+#include "quadgnc/flight/flight.hpp"
+
+namespace quadgnc::cli {
+
+namespace {
+
+/// A progress line on a terminal only, rewritten in place at most ~10 times
+/// a second and only once the run has taken more than a second.
+class ProgressLine {
+ public:
+  ProgressLine() : tty_(isatty(fileno(stderr)) != 0), start_(std::chrono::steady_clock::now()) {}
+  void operator()(double t_s, double duration_s, int solves) {
+    if (!tty_) return;
+    const auto now = std::chrono::steady_clock::now();
+    const double elapsed = std::chrono::duration<double>(now - start_).count();
+    if (elapsed < 1.0 || std::chrono::duration<double>(now - last_).count() < 0.1) return;
+    last_ = now;
+    const double frac = t_s / duration_s;
+    const double eta = frac > 0 ? elapsed * (1.0 - frac) / frac : 0.0;
+    std::fprintf(stderr, "\r  t = %6.1f / %.1f s, %d solves, ETA %4.1f s ", t_s, duration_s, solves,
+                 eta);
+    shown_ = true;
+  }
+  ~ProgressLine() {
+    if (shown_) std::fprintf(stderr, "\r%60s\r", "");
+  }
+
+ private:
+  bool tty_;
+  bool shown_ = false;
+  std::chrono::steady_clock::time_point start_, last_;
+};
+
+}  // namespace
+
+void write_run_outputs(const flight::FlightResult& result, const flight::FlightConfig& config,
+                       const std::string& out_dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(out_dir, ec);
+  if (ec) throw InputError("--out", "cannot create '" + out_dir + "': " + ec.message());
+  app::write_log_csv(out_dir + "/log.csv", result, config.vehicle.rotor_count);
+  std::ofstream js(out_dir + "/summary.json");
+  if (!js) throw InputError("--out", "cannot write '" + out_dir + "/summary.json'");
+  js << app::summary_json(result).dump(2) << "\n";
+}
+
+void add_run_command(CLI::App& app) {
+  auto* cmd =
+      app.add_subcommand("run", "Fly a scenario closed loop; write log.csv and summary.json");
+  auto scenario = std::make_shared<std::string>();
+  auto out = std::make_shared<std::string>("out");
+  auto quiet = std::make_shared<bool>(false);
+  cmd->add_option("scenario", *scenario, "Scenario file (TOML)")->required();
+  cmd->add_option("--out", *out, "Output folder")->capture_default_str();
+  cmd->add_flag("--quiet", *quiet, "Print nothing on success");
+  cmd->callback([scenario, out, quiet] {
+    const flight::FlightConfig config = app::load_scenario(*scenario);
+    flight::FlightResult result;
+    {
+      ProgressLine progress;
+      result = flight::fly(config, [&](double t, double d, int s) { progress(t, d, s); });
+    }
+    write_run_outputs(result, config, *out);
+    if (!*quiet) {
+      std::cout << app::human_summary(result);
+      std::cout << "  wrote " << *out << "/log.csv, " << *out << "/summary.json\n";
+    }
+  });
+}
+
+}  // namespace quadgnc::cli

@@ -1,0 +1,23 @@
+#pragma once
+// What `quadgnc run` writes: log.csv (one row per guidance sample, units in
+// the header), summary.json, and a short human summary.
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "quadgnc/flight/flight.hpp"
+
+namespace quadgnc::app {
+
+/// Column names of log.csv, units in brackets: "t_s", "p_ref_x_m", ...
+[[nodiscard]] std::vector<std::string> log_columns(int rotor_count);
+
+/// Writes log.csv. Throws InputError("--out", ...) if the file cannot be written.
+void write_log_csv(const std::string& path, const flight::FlightResult& result, int rotor_count);
+
+/// summary.json content (fields documented in README "Outputs").
+[[nodiscard]] nlohmann::json summary_json(const flight::FlightResult& result);
+
+/// A few lines for the terminal.
+[[nodiscard]] std::string human_summary(const flight::FlightResult& result);
+
+}  // namespace quadgnc::app

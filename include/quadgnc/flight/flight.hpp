@@ -1,0 +1,97 @@
+#pragma once
+// The closed loop (thesis algorithms 2-4): the only place that knows the
+// order of one sample.
+//
+//   every guidance sample t_k = k Ts:   guidance.update(state) -> a_0, plan
+//   every physics step (1 kHz):         reference_at(t) -> cascade controller
+//                                       -> thrust, torques -> allocation
+//                                       -> rotor commands -> simulator.step
+//
+// One SampleRecord is kept per guidance sample; the summary is computed from
+// the records and from per-step peaks (tilt, thrust, rotor force), so a peak
+// between two samples is not missed.
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "quadgnc/flight/flight_config.hpp"
+#include "quadgnc/guidance/guidance.hpp"
+#include "quadgnc/model/vehicle_params.hpp"
+
+namespace quadgnc::flight {
+
+/// One row of log.csv: the state at t_k and what was commanded over [t_k, t_k+1).
+struct SampleRecord {
+  double t_s = 0.0;
+  Eigen::Vector3d p_ref_local = Eigen::Vector3d::Zero();
+  Eigen::Vector3d v_ref_local = Eigen::Vector3d::Zero();
+  Eigen::Vector3d a_ref_local = Eigen::Vector3d::Zero();  ///< guidance command a_0
+  Eigen::Vector3d p_local = Eigen::Vector3d::Zero();
+  Eigen::Vector3d v_local = Eigen::Vector3d::Zero();
+  /// Mean acceleration flown over [t_k, t_k+1): (v_{k+1} - v_k) / Ts.
+  Eigen::Vector3d a_local = Eigen::Vector3d::Zero();
+  double roll_deg = 0.0, pitch_deg = 0.0, yaw_deg = 0.0;  ///< thesis eq. 5.12 convention
+  double roll_ref_deg = 0.0, pitch_ref_deg = 0.0;         ///< from a_ref by flatness
+  double tilt_deg = 0.0;
+  double thrust_N = 0.0;                                     ///< sum of actual rotor forces
+  Eigen::Vector3d torque_body_Nm = Eigen::Vector3d::Zero();  ///< from actual rotor forces
+  model::RotorVector rotor_force_N;
+  double solve_time_us = 0.0;
+  int iterations = 0;
+  int horizon = 0;
+  guidance::GuidanceStatus status = guidance::GuidanceStatus::kHolding;
+  bool solved = false;
+  bool infeasible = false;
+  bool saturated = false;  ///< the allocation saturated during this sample
+};
+
+struct SolveTimeStats {
+  double median_us = 0.0, p99_us = 0.0, max_us = 0.0;
+  int count = 0;
+};
+
+struct FlightSummary {
+  std::string scenario;
+  std::string method;
+  int steps = 0;                        ///< guidance samples flown
+  double final_position_error_m = 0.0;  ///< |p(end) - target| (tracking: final reference)
+  double max_tilt_deg = 0.0;
+  double max_thrust_N = 0.0;
+  double max_rotor_force_N = 0.0;
+  double min_altitude_m = 0.0;
+  double max_bound_violation = 0.0;   ///< over the guidance bounds, flown trajectory
+  double max_plan_violation = 0.0;    ///< over the guidance bounds, commanded a_0 sequence
+  double time_to_target_s = -1.0;     ///< first time within 5 cm for good (-1: never)
+  double rms_tracking_error_m = 0.0;  ///< RMS |p - p_ref| over the samples
+  double saturation_time_s = 0.0;     ///< time with a saturated allocation
+  int infeasible_solves = 0;
+  int fallbacks = 0;
+  SolveTimeStats solve_time;
+  std::string status = "ok";  ///< "ok", or why the flight is not trustworthy
+};
+
+struct FlightResult {
+  std::vector<SampleRecord> samples;
+  FlightSummary summary;
+  Eigen::Vector3d target_m = Eigen::Vector3d::Zero();
+};
+
+/// Progress callback: simulated time, total time, solves so far.
+using ProgressFn = std::function<void(double t_s, double duration_s, int solves)>;
+
+/// TBVP or tracking guidance for the config (mpc_factory.cpp).
+[[nodiscard]] std::unique_ptr<guidance::Guidance> make_mpc_guidance(const FlightConfig& config);
+
+/// Builds the guidance law the config asks for (throws InputError for
+/// inconsistent settings).
+[[nodiscard]] std::unique_ptr<guidance::Guidance> make_guidance(const FlightConfig& config);
+
+/// The position the flight is judged against: the target, else the final
+/// reference position.
+[[nodiscard]] Eigen::Vector3d goal_position(const FlightConfig& config);
+
+/// Flies the config closed loop. Throws InputError for a bad config.
+[[nodiscard]] FlightResult fly(const FlightConfig& config, const ProgressFn& progress = {});
+
+}  // namespace quadgnc::flight

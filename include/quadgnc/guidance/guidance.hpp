@@ -1,0 +1,71 @@
+#pragma once
+// The guidance interface: what the flight loop asks of any guidance law
+// (polynomial, TBVP, tracking) once per guidance sample.
+//
+// At t_k = k Ts the loop calls update() with the current (true or estimated)
+// state and the acceleration commanded in the previous sample. The guidance
+// plans and returns a GuidanceStep; between samples the loop asks
+// reference_at(t) for the flat outputs the controller tracks. update() may
+// solve an optimisation problem; reference_at() is cheap and allocates
+// nothing.
+#include <Eigen/Core>
+#include <string>
+#include <string_view>
+
+namespace quadgnc::guidance {
+
+/// The state the guidance plans from (local frame).
+struct GuidanceInput {
+  double t_s = 0.0;
+  Eigen::Vector3d p_local = Eigen::Vector3d::Zero();
+  Eigen::Vector3d v_local = Eigen::Vector3d::Zero();
+  /// Acceleration applied during the previous sample (a_{-1} of the
+  /// formulation page; zero at rest).
+  Eigen::Vector3d a_prev_local = Eigen::Vector3d::Zero();
+};
+
+/// Flat outputs of the reference at one time (local frame).
+struct FlatOutputs {
+  Eigen::Vector3d p_local = Eigen::Vector3d::Zero();
+  Eigen::Vector3d v_local = Eigen::Vector3d::Zero();
+  Eigen::Vector3d a_local = Eigen::Vector3d::Zero();
+  Eigen::Vector3d jerk_local = Eigen::Vector3d::Zero();
+  Eigen::Vector3d snap_local = Eigen::Vector3d::Zero();
+  double yaw_rad = 0.0;
+};
+
+/// Outcome of one guidance sample.
+enum class GuidanceStatus {
+  kHolding,       ///< no manoeuvre: holding a point (before departure, after arrival)
+  kPlanned,       ///< a new plan was computed and is being flown
+  kFollowing,     ///< flying an earlier plan (polynomial: planned once)
+  kHorizonGrown,  ///< TBVP infeasible at first; solved after growing the horizon
+  kFallback,      ///< the solver failed; flying the safe fallback (see note)
+};
+
+[[nodiscard]] const char* to_string(GuidanceStatus s) noexcept;
+
+struct GuidanceStep {
+  GuidanceStatus status = GuidanceStatus::kHolding;
+  /// The acceleration commanded for this sample (a_0 of the plan).
+  Eigen::Vector3d a_cmd_local = Eigen::Vector3d::Zero();
+  int horizon = 0;                      ///< stages of the problem solved (0: none)
+  int iterations = 0;                   ///< solver iterations (0: no solve)
+  double solve_time_us = 0.0;           ///< wall time of this update's solve(s)
+  bool solved = false;                  ///< an optimisation problem was solved this sample
+  bool infeasible = false;              ///< a solve this sample reported infeasibility
+  std::string_view solver_status = "";  ///< the solver's own status word
+};
+
+class Guidance {
+ public:
+  virtual ~Guidance() = default;
+  /// "polynomial", "tbvp" or "tracking".
+  [[nodiscard]] virtual std::string_view method() const noexcept = 0;
+  /// Plans at a guidance sample.
+  virtual GuidanceStep update(const GuidanceInput& in) = 0;
+  /// Reference at time t >= the last update's t (cheap, allocation-free).
+  [[nodiscard]] virtual FlatOutputs reference_at(double t_s) const noexcept = 0;
+};
+
+}  // namespace quadgnc::guidance

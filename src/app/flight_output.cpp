@@ -1,0 +1,127 @@
+#include "quadgnc/app/flight_output.hpp"
+
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <fstream>
+
+#include "quadgnc/error.hpp"
+
+namespace quadgnc::app {
+namespace {
+void add_vec(std::vector<std::string>& cols, const std::string& stem, const std::string& unit) {
+  for (const char* axis : {"x", "y", "z"}) cols.push_back(stem + "_" + axis + "_" + unit);
+}
+}  // namespace
+
+std::vector<std::string> log_columns(int rotor_count) {
+  std::vector<std::string> c{"t_s"};
+  add_vec(c, "p_ref", "m");
+  add_vec(c, "p", "m");
+  add_vec(c, "v_ref", "mps");
+  add_vec(c, "v", "mps");
+  add_vec(c, "a_ref", "mps2");
+  add_vec(c, "a", "mps2");
+  for (const char* s : {"roll_deg", "pitch_deg", "yaw_deg", "roll_ref_deg", "pitch_ref_deg",
+                        "tilt_deg", "thrust_n", "tau_x_nm", "tau_y_nm", "tau_z_nm"}) {
+    c.emplace_back(s);
+  }
+  for (int i = 1; i <= rotor_count; ++i) c.push_back(fmt::format("f{}_n", i));
+  for (const char* s : {"solve_time_us", "iterations", "horizon", "status", "saturated"}) {
+    c.emplace_back(s);
+  }
+  return c;
+}
+
+void write_log_csv(const std::string& path, const flight::FlightResult& result, int rotor_count) {
+  std::ofstream out(path);
+  if (!out) throw InputError("--out", "cannot write '" + path + "'");
+  out << "# quadgnc flight log: one row per guidance sample. Local frame x north, y west, z up; "
+         "p_ref/v_ref the guidance reference at t, a_ref the acceleration commanded for "
+         "[t, t+Ts), a the mean acceleration flown over [t, t+Ts); roll/pitch in the thesis "
+         "eq. 5.12 convention; torques in the body frame; f<i>_n the actual rotor forces.\n";
+  const auto cols = log_columns(rotor_count);
+  for (std::size_t i = 0; i < cols.size(); ++i) out << (i ? "," : "") << cols[i];
+  out << "\n";
+  std::string line;
+  for (const auto& r : result.samples) {
+    line.clear();
+    auto num = [&](double v) { line += fmt::format(",{:.9g}", v); };
+    auto vec = [&](const Eigen::Vector3d& v) {
+      num(v.x());
+      num(v.y());
+      num(v.z());
+    };
+    line += fmt::format("{:.6f}", r.t_s);
+    vec(r.p_ref_local);
+    vec(r.p_local);
+    vec(r.v_ref_local);
+    vec(r.v_local);
+    vec(r.a_ref_local);
+    vec(r.a_local);
+    for (double v : {r.roll_deg, r.pitch_deg, r.yaw_deg, r.roll_ref_deg, r.pitch_ref_deg,
+                     r.tilt_deg, r.thrust_N}) {
+      num(v);
+    }
+    vec(r.torque_body_Nm);
+    for (int i = 0; i < rotor_count; ++i)
+      num(i < r.rotor_force_N.size() ? r.rotor_force_N[i] : 0.0);
+    num(r.solve_time_us);
+    line += fmt::format(",{},{},{},{}", r.iterations, r.horizon, guidance::to_string(r.status),
+                        r.saturated ? 1 : 0);
+    out << line << "\n";
+  }
+  if (!out) throw InputError("--out", "failed while writing '" + path + "'");
+}
+
+nlohmann::json summary_json(const flight::FlightResult& result) {
+  const auto& s = result.summary;
+  nlohmann::json j;
+  j["scenario"] = s.scenario;
+  j["method"] = s.method;
+  j["steps"] = s.steps;
+  j["final_position_error_m"] = s.final_position_error_m;
+  j["max_tilt_deg"] = s.max_tilt_deg;
+  j["max_thrust_n"] = s.max_thrust_N;
+  j["max_rotor_force_n"] = s.max_rotor_force_N;
+  j["min_altitude_m"] = s.min_altitude_m;
+  j["max_bound_violation"] = s.max_bound_violation;
+  j["max_plan_violation"] = s.max_plan_violation;
+  j["time_to_target_s"] =
+      s.time_to_target_s < 0.0 ? nlohmann::json(nullptr) : nlohmann::json(s.time_to_target_s);
+  j["rms_tracking_error_m"] = s.rms_tracking_error_m;
+  j["saturation_time_s"] = s.saturation_time_s;
+  j["infeasible_solves"] = s.infeasible_solves;
+  j["fallbacks"] = s.fallbacks;
+  j["solve_time_us"] = {{"median", s.solve_time.median_us},
+                        {"p99", s.solve_time.p99_us},
+                        {"max", s.solve_time.max_us},
+                        {"count", s.solve_time.count}};
+  j["target_m"] = {result.target_m.x(), result.target_m.y(), result.target_m.z()};
+  const auto& last = result.samples.back().p_local;
+  j["final_position_m"] = {last.x(), last.y(), last.z()};
+  j["status"] = s.status;
+  return j;
+}
+
+std::string human_summary(const flight::FlightResult& result) {
+  const auto& s = result.summary;
+  std::string out;
+  out += fmt::format("{} ({}): {}, {} samples\n", s.scenario, s.method, s.status, s.steps);
+  out += fmt::format("  final position error {:.4f} m", s.final_position_error_m);
+  if (s.time_to_target_s >= 0.0)
+    out += fmt::format(", within 5 cm from t = {:.1f} s", s.time_to_target_s);
+  out += "\n";
+  out += fmt::format("  peak tilt {:.2f} deg, peak thrust {:.2f} N, peak rotor force {:.2f} N\n",
+                     s.max_tilt_deg, s.max_thrust_N, s.max_rotor_force_N);
+  out += fmt::format("  max bound violation {:.3g}, saturation {:.3f} s, min altitude {:.3f} m\n",
+                     s.max_bound_violation, s.saturation_time_s, s.min_altitude_m);
+  out += fmt::format(
+      "  solves {}: median {:.1f} us, p99 {:.1f} us, max {:.1f} us; infeasible {}, "
+      "fallbacks {}\n",
+      s.solve_time.count, s.solve_time.median_us, s.solve_time.p99_us, s.solve_time.max_us,
+      s.infeasible_solves, s.fallbacks);
+  return out;
+}
+
+}  // namespace quadgnc::app

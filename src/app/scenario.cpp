@@ -1,0 +1,292 @@
+#include "quadgnc/app/scenario.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+
+#include "quadgnc/app/toml_reader.hpp"
+#include "quadgnc/error.hpp"
+
+namespace quadgnc::app {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+/// A value given as a scalar (same on every axis) or as [x, y, z].
+std::optional<Eigen::Vector3d> vec3_or_scalar(TableReader& t, std::string_view key,
+                                              bool allow_infinite = false) {
+  if (!t.has(key)) return std::nullopt;
+  // Try the scalar form first without consuming a type error.
+  try {
+    if (auto s = t.number(key, NumberCheck::kFinite, allow_infinite)) {
+      return Eigen::Vector3d::Constant(*s);
+    }
+  } catch (const InputError& e) {
+    if (std::string(e.what()).find("must be a number, got an array") == std::string::npos) throw;
+  }
+  return t.vec3(key);
+}
+
+void read_vehicle(TableReader t, model::VehicleParams& v) {
+  v.mass_kg = t.number("mass_kg", v.mass_kg, NumberCheck::kPositive);
+  if (t.has("inertia_kgm2")) {
+    const auto values = t.numbers("inertia_kgm2").value();
+    if (values.size() == 3) {
+      v.inertia_kgm2 = Eigen::Vector3d(values[0], values[1], values[2]).asDiagonal();
+    } else if (values.size() == 9) {
+      for (int i = 0; i < 9; ++i) v.inertia_kgm2(i / 3, i % 3) = values[static_cast<size_t>(i)];
+    } else {
+      t.fail("inertia_kgm2",
+             "must hold 3 principal moments [Ixx, Iyy, Izz] or 9 entries "
+             "(row-major 3x3), got " +
+                 std::to_string(values.size()));
+    }
+  }
+  v.arm_length_m = t.number("arm_length_m", v.arm_length_m, NumberCheck::kPositive);
+  v.propeller_diameter_m =
+      t.number("propeller_diameter_m", v.propeller_diameter_m, NumberCheck::kPositive);
+  v.height_m = t.number("height_m", v.height_m, NumberCheck::kPositive);
+  v.rotor_count = static_cast<int>(t.integer("rotor_count", v.rotor_count, 4, model::kMaxRotors));
+  if (auto a = t.number("first_rotor_angle_deg")) v.first_rotor_angle_rad = *a * kDeg;
+  v.thrust_coefficient_N_s2 =
+      t.number("thrust_coefficient_n_s2", v.thrust_coefficient_N_s2, NumberCheck::kPositive);
+  v.yaw_torque_coefficient_m =
+      t.number("yaw_torque_coefficient_m", v.yaw_torque_coefficient_m, NumberCheck::kPositive);
+  v.rotor_force_min_N =
+      t.number("rotor_force_min_n", v.rotor_force_min_N, NumberCheck::kNonNegative);
+  v.rotor_force_max_N = t.number("rotor_force_max_n", v.rotor_force_max_N, NumberCheck::kPositive);
+  v.motor_time_constant_s =
+      t.number("motor_time_constant_s", v.motor_time_constant_s, NumberCheck::kNonNegative);
+  v.gravity_mps2 = t.number("gravity_mps2", v.gravity_mps2, NumberCheck::kPositive);
+  t.finish();
+  v.validate();
+}
+
+void read_bounds(TableReader t, guidance::GuidanceBounds& b) {
+  if (auto v = vec3_or_scalar(t, "accel_min_mps2", true)) b.accel_min_mps2 = *v;
+  if (auto v = vec3_or_scalar(t, "accel_max_mps2", true)) b.accel_max_mps2 = *v;
+  if (auto v = vec3_or_scalar(t, "accel_step_max_mps2", true)) b.accel_step_max_mps2 = *v;
+  if (auto v = vec3_or_scalar(t, "velocity_max_mps", true)) b.velocity_max_mps = *v;
+  if (auto v = vec3_or_scalar(t, "position_min_m", true)) b.position_min_m = *v;
+  if (auto v = vec3_or_scalar(t, "position_max_m", true)) b.position_max_m = *v;
+  if (auto z = t.number("z_min_m", NumberCheck::kFinite, true)) b.position_min_m.z() = *z;
+  t.finish();
+  b.validate();
+}
+
+int axis_index(TableReader& t, std::string_view key, const std::string& name) {
+  if (name == "x") return 0;
+  if (name == "y") return 1;
+  if (name == "z") return 2;
+  t.fail(key, "axis names must be \"x\", \"y\" or \"z\", got \"" + name + "\"");
+}
+
+void read_guidance(TableReader t, flight::GuidanceSettings& g) {
+  const std::string method = t.string("method", "polynomial", {"polynomial", "tbvp", "tracking"});
+  g.method = method == "tbvp"       ? flight::GuidanceMethod::kTbvp
+             : method == "tracking" ? flight::GuidanceMethod::kTracking
+                                    : flight::GuidanceMethod::kPolynomial;
+  auto& m = g.mpc;
+  m.preset = t.string("preset", "", {"thesis-tbvp", "thesis-tracking", "tilt"});
+  if (auto n = t.integer("horizon")) {
+    if (*n < 1 || *n > 5000) t.fail("horizon", "must be in [1, 5000], got " + std::to_string(*n));
+    m.horizon = static_cast<int>(*n);
+  }
+  if (auto p = t.integer("control_horizon")) {
+    if (*p < 1 || *p > 5000) {
+      t.fail("control_horizon", "must be in [1, 5000], got " + std::to_string(*p));
+    }
+    m.control_horizon = static_cast<int>(*p);
+  }
+  m.rho = t.number("rho", NumberCheck::kNonNegative);
+  m.gamma = t.number("gamma", NumberCheck::kNonNegative);
+  m.gamma_a = t.number("gamma_a", NumberCheck::kNonNegative);
+  if (auto pairs = t.string_lists("pairs")) {
+    std::vector<std::pair<int, int>> out;
+    for (const auto& p : *pairs) {
+      if (p.size() != 2) t.fail("pairs", "each pair must name two axes, e.g. [\"x\", \"z\"]");
+      const int i = axis_index(t, "pairs", p[0]);
+      const int j = axis_index(t, "pairs", p[1]);
+      if (i == j) t.fail("pairs", "a pair must name two different axes");
+      out.emplace_back(i, j);
+    }
+    m.pairs = out;
+  }
+  m.soft_bounds = t.boolean("soft_bounds", m.soft_bounds);
+  m.horizon_growth = static_cast<int>(t.integer("horizon_growth", m.horizon_growth, 1, 1000));
+  m.max_horizon = static_cast<int>(t.integer("max_horizon", m.max_horizon, 1, 5000));
+  m.solver_time_limit_us =
+      t.number("solver_time_limit_us", m.solver_time_limit_us, NumberCheck::kNonNegative);
+  m.solver_max_iterations =
+      static_cast<int>(t.integer("solver_max_iterations", m.solver_max_iterations, 1, 1000));
+
+  auto poly = t.table("polynomial");
+  g.polynomial.t_min_s = poly.number("t_min_s", g.polynomial.t_min_s, NumberCheck::kPositive);
+  g.polynomial.t_max_s = poly.number("t_max_s", g.polynomial.t_max_s, NumberCheck::kPositive);
+  g.polynomial.per_axis_time = poly.boolean("per_axis_time", g.polynomial.per_axis_time);
+  if (g.polynomial.t_min_s > g.polynomial.t_max_s) {
+    poly.fail("t_min_s", "must not exceed guidance.polynomial.t_max_s");
+  }
+  poly.finish();
+  read_bounds(t.table("bounds"), g.bounds);
+  t.finish();
+}
+
+void read_reference(TableReader t, flight::ReferenceSettings& r, const std::string& base_dir) {
+  r.type = t.string("type", r.type, {"step", "waypoints", "figure8", "csv"});
+  if (r.type == "step") {
+    r.step_time_s = t.number("time_s", r.step_time_s, NumberCheck::kNonNegative);
+    r.step_position_m = t.vec3("position_m");
+  } else if (r.type == "waypoints") {
+    auto times = t.numbers("times_s", 1);
+    auto points = t.vec3_list("positions_m");
+    if (!times) t.fail("times_s", "is required for waypoints");
+    if (!points) t.fail("positions_m", "is required for waypoints");
+    if (times->size() != points->size()) {
+      t.fail("positions_m", "must have as many points as reference.times_s");
+    }
+    for (std::size_t i = 1; i < times->size(); ++i) {
+      if (!((*times)[i] > (*times)[i - 1])) t.fail("times_s", "must be strictly increasing");
+    }
+    r.times_s = *times;
+    r.positions_m = *points;
+  } else if (r.type == "figure8") {
+    r.center_m = t.vec3("center_m", r.center_m);
+    r.amplitude_m = t.number("amplitude_m", r.amplitude_m, NumberCheck::kNonNegative);
+    r.period_s = t.number("period_s", r.period_s, NumberCheck::kPositive);
+  } else {
+    auto file = t.string("file");
+    if (!file) t.fail("file", "is required for a csv reference");
+    std::filesystem::path p(*file);
+    if (p.is_relative()) p = std::filesystem::path(base_dir) / p;
+    r.csv_file = p.string();
+  }
+  t.finish();
+}
+
+void read_disturbances(TableReader t, sim::Disturbances& d) {
+  if (auto f = t.vec3("force_local_n")) d.constant_force_local_N = *f;
+  if (auto m = t.vec3("torque_body_nm")) d.constant_torque_body_Nm = *m;
+  if (auto gusts = t.table("random_gusts"); gusts.present()) {
+    sim::RandomGustOptions o;
+    o.seed = static_cast<std::uint64_t>(gusts.integer("seed", 1, 0, INT64_MAX));
+    o.count = static_cast<int>(gusts.integer("count", o.count, 0, sim::Disturbances::kMaxGusts));
+    o.start_min_s = gusts.number("start_min_s", o.start_min_s, NumberCheck::kNonNegative);
+    o.start_max_s = gusts.number("start_max_s", o.start_max_s, NumberCheck::kNonNegative);
+    o.duration_min_s = gusts.number("duration_min_s", o.duration_min_s, NumberCheck::kPositive);
+    o.duration_max_s = gusts.number("duration_max_s", o.duration_max_s, NumberCheck::kPositive);
+    o.force_max_N = gusts.number("force_max_n", o.force_max_N, NumberCheck::kNonNegative);
+    o.torque_max_Nm = gusts.number("torque_max_nm", o.torque_max_Nm, NumberCheck::kNonNegative);
+    gusts.finish();
+    if (o.start_min_s > o.start_max_s) {
+      throw InputError("disturbances.random_gusts.start_min_s", "must not exceed start_max_s");
+    }
+    if (o.duration_min_s > o.duration_max_s) {
+      throw InputError("disturbances.random_gusts.duration_min_s",
+                       "must not exceed duration_max_s");
+    }
+    d.add_random_gusts(o);
+  }
+  for (auto& g : t.tables("gusts")) {
+    sim::Gust gust;
+    gust.start_s = g.number("start_s", gust.start_s, NumberCheck::kNonNegative);
+    gust.duration_s = g.number("duration_s", gust.duration_s, NumberCheck::kPositive);
+    gust.force_local_N = g.vec3("force_local_n", gust.force_local_N);
+    gust.torque_body_Nm = g.vec3("torque_body_nm", gust.torque_body_Nm);
+    g.finish();
+    if (d.gust_count() >= sim::Disturbances::kMaxGusts) {
+      throw InputError(g.path(), "too many gusts (at most " +
+                                     std::to_string(sim::Disturbances::kMaxGusts) + ")");
+    }
+    d.add_gust(gust);
+  }
+  t.finish();
+}
+
+void read_control(TableReader t, control::CascadeParams& c) {
+  auto& pos = c.position;
+  const double wn = t.number("position_wn_radps", 1.2, NumberCheck::kPositive);
+  const double zeta = t.number("position_zeta", 1.0, NumberCheck::kPositive);
+  const double ki = t.number("position_ki_per_s3", 0.0, NumberCheck::kNonNegative);
+  pos.gains = control::PositionGains::from_natural_frequency(wn, zeta);
+  pos.gains.ki_per_s3 = Eigen::Vector3d::Constant(ki);
+  if (auto tilt = t.number("tilt_max_deg", NumberCheck::kPositive)) {
+    if (*tilt >= 90.0) t.fail("tilt_max_deg", "must be below 90");
+    pos.tilt_max_rad = *tilt * kDeg;
+  }
+  pos.thrust_min_N = t.number("thrust_min_n", pos.thrust_min_N, NumberCheck::kNonNegative);
+  pos.thrust_max_N = t.number("thrust_max_n", pos.thrust_max_N, NumberCheck::kPositive);
+  if (pos.thrust_min_N >= pos.thrust_max_N) t.fail("thrust_min_n", "must be below thrust_max_n");
+  if (auto w = vec3_or_scalar(t, "attitude_wn_radps")) {
+    if (!(w->minCoeff() > 0.0)) t.fail("attitude_wn_radps", "must be positive");
+    c.attitude.gains.natural_frequency_radps = *w;
+  }
+  if (auto z = vec3_or_scalar(t, "attitude_zeta")) {
+    if (!(z->minCoeff() > 0.0)) t.fail("attitude_zeta", "must be positive");
+    c.attitude.gains.damping = *z;
+  }
+  t.finish();
+}
+
+}  // namespace
+
+flight::FlightConfig parse_scenario(std::string_view toml_text, const std::string& source_name,
+                                    const std::string& base_dir) {
+  TomlDocument doc = TomlDocument::from_string(toml_text, source_name);
+  TableReader root = doc.root();
+  flight::FlightConfig c;
+  c.name = root.string("name", std::filesystem::path(source_name).stem().string());
+
+  read_vehicle(root.table("vehicle"), c.vehicle);
+
+  auto sim = root.table("simulation");
+  c.simulation.duration_s =
+      sim.number("duration_s", c.simulation.duration_s, NumberCheck::kPositive);
+  c.simulation.sample_time_s =
+      sim.number("sample_time_s", c.simulation.sample_time_s, NumberCheck::kPositive);
+  c.simulation.physics_rate_hz =
+      sim.number("physics_rate_hz", c.simulation.physics_rate_hz, NumberCheck::kPositive);
+  sim.finish();
+
+  auto init = root.table("initial");
+  c.initial.position_m = init.vec3("position_m", c.initial.position_m);
+  c.initial.velocity_mps = init.vec3("velocity_mps", c.initial.velocity_mps);
+  if (auto y = init.number("yaw_deg")) c.initial.yaw_rad = *y * kDeg;
+  init.finish();
+
+  auto target = root.table("target");
+  if (target.present()) {
+    auto p = target.vec3("position_m");
+    if (!p) target.fail("position_m", "is required when [target] is given");
+    c.target.given = true;
+    c.target.position_m = *p;
+    c.target.departure_time_s =
+        target.number("departure_time_s", c.target.departure_time_s, NumberCheck::kNonNegative);
+    c.target.arrival_time_s = target.number("arrival_time_s", NumberCheck::kPositive);
+    if (auto y = target.number("yaw_deg")) c.target.yaw_rad = *y * kDeg;
+    target.finish();
+  }
+
+  read_guidance(root.table("guidance"), c.guidance);
+  read_reference(root.table("reference"), c.guidance.reference, base_dir);
+  read_disturbances(root.table("disturbances"), c.disturbances);
+
+  read_control(root.table("control"), c.control);
+
+  root.finish();
+  c.validate();
+  return c;
+}
+
+flight::FlightConfig load_scenario(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, "cannot open the scenario file");
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  const auto dir = std::filesystem::path(path).parent_path();
+  return parse_scenario(buffer.str(), path, dir.empty() ? "." : dir.string());
+}
+
+}  // namespace quadgnc::app
