@@ -1,0 +1,289 @@
+#pragma once
+// Structure-exploiting interior-point solver for linear-quadratic MPC.
+//
+// The problem (stages k = 0..N, N the active horizon):
+//
+//   minimise   sum_{k=0}^{N-1} [ 1/2 x_k' Q_k x_k + 1/2 u_k' R_k u_k + u_k' S_k x_k
+//                                + q_k' x_k + r_k' u_k ]
+//              + 1/2 x_N' Q_N x_N + q_N' x_N
+//              + sum_{k=1}^{N} w_k' (max(0, xlb_k - x_k) + max(0, x_k - xub_k))   (soft rows)
+//   subject to x_0 = x0 (given)
+//              x_{k+1} = A_k x_k + B_k u_k + c_k                  k = 0..N-1
+//              ulb_k <= u_k <= uub_k                              k = 0..N-1
+//              xlb_k <= x_k <= xub_k  (hard rows)                 k = 1..N
+//              C x_N = d                                          (n_t rows, optional)
+//
+// Convention: the objective carries the factor 1/2 on the quadratic terms
+// (Summary::objective is exactly the expression above, soft penalties
+// included). Q_k, R_k may be only positive semidefinite (a singular Hessian
+// is accepted); [Q S'; S R] must be PSD. Bounds may be +-infinity and may
+// differ per stage; bounds on x_0 are ignored (x_0 is fixed). A component
+// with lb == ub is accepted but converges more slowly than eliminating it.
+// Soft rows replace the hard state box by the exact L1 penalty with weight
+// w_k(i) >= 0 per unit of violation (exact when w exceeds the multiplier).
+//
+// Method: primal-dual interior point (Mehrotra predictor-corrector, one step
+// length) on the slack form of the box constraints. Each Newton system is an
+// equality-constrained LQ problem solved by a Riccati recursion, O(N (nx^3 +
+// nu^3)) per iteration. The terminal equality is handled without enlarging
+// the recursion: the factorisation does not depend on the terminal multiplier
+// nu, so one backward pass of the sensitivity W_k = (A_k + B_k K_k)' W_{k+1},
+// W_N = C', gives the n_t x n_t Schur complement G = sum_k W_{k+1}' B_k Re_k^{-1}
+// B_k' W_{k+1}; each right-hand side is then solved by a base pass, a solve
+// with G for nu, and a second pass with nu folded into the terminal gradient.
+//
+// Real-time use: setup() sizes every buffer (allocates); the set_*() updates
+// and solve() allocate nothing. The horizon can be shortened per solve
+// (set_horizon, shrinking-horizon TBVP) without a new setup. solve() can warm
+// start from the previous solution shifted by a given number of stages.
+//
+// Usage:
+//   quadgnc::opt::MpcQpSolver<3, 1> s;
+//   s.setup({.horizon = 50, .nx = 3, .nu = 1, .n_terminal = 3});
+//   s.set_dynamics_all(A, B, c);  s.set_cost_all(Q, R, S, q, r);
+//   s.set_input_bounds_all(ulb, uub);  s.set_terminal_constraint(C, d);
+//   s.set_initial_state(x0);
+//   const auto& summary = s.solve();
+//   if (summary.status == quadgnc::opt::SolveStatus::kSolved) use(s.input(0));
+#include <Eigen/Dense>
+#include <string>
+#include <vector>
+
+namespace quadgnc::opt {
+
+/// Outcome of a solve. Every value is a status, never an exception.
+enum class SolveStatus {
+  kNotRun,            ///< solve() has not been called since setup().
+  kSolved,            ///< all three tolerances met (primal, dual, gap).
+  kSolvedInaccurate,  ///< stopped (limit) with residuals within 1e3 x tolerance.
+  kIterationLimit,    ///< Options::max_iterations reached, not accurate.
+  kTimeLimit,         ///< Options::time_limit_us exceeded, not accurate.
+  kPrimalInfeasible,  ///< bounds/dynamics/terminal are contradictory (presolve
+                      ///< interval propagation, or diverging multipliers with a
+                      ///< stalled primal residual). The iterate is not a solution.
+  kDualInfeasible,    ///< objective unbounded below (primal iterate diverges).
+  kNumericalFailure,  ///< a factorisation failed or the step collapsed.
+};
+[[nodiscard]] const char* ToString(SolveStatus status) noexcept;
+
+/// Solver options; every field has a default. validate() names a bad field.
+struct MpcQpOptions {
+  int max_iterations = 50;              ///< IPM iteration limit (>= 1).
+  double time_limit_us = 0.0;           ///< wall-clock budget per solve; 0 = none.
+  double tol_primal = 1e-9;             ///< inf-norm of dynamics, bound and terminal residuals.
+  double tol_dual = 1e-8;               ///< inf-norm of stationarity / (1 + |linear cost|_inf).
+  double tol_gap = 1e-10;               ///< complementarity sum t'lambda / (1 + |objective|).
+  double fraction_to_boundary = 0.995;  ///< step stays this fraction inside the cone.
+  double regularization = 1e-11;        ///< added to the diagonal of each Re_k (singular R).
+  double initial_slack = 1.0;           ///< cold start: minimum slack and multiplier value.
+  bool presolve_check = true;          ///< interval propagation for infeasibility before iterating.
+  double divergence_threshold = 1e10;  ///< |multiplier| or |iterate| deemed divergent.
+
+  /// Empty when valid, otherwise "field: reason".
+  [[nodiscard]] std::string validate() const;
+  /// Throws quadgnc::InputError naming the field if invalid.
+  void check() const;
+};
+
+/// Result of the last solve. Fields start at "not run" values.
+struct MpcQpSummary {
+  SolveStatus status = SolveStatus::kNotRun;
+  int iterations = 0;
+  double primal_residual = -1.0;  ///< inf-norm, absolute (see MpcQpOptions::tol_primal).
+  double dual_residual = -1.0;    ///< inf-norm, scaled.
+  double gap = -1.0;              ///< sum of complementarity products.
+  double objective = 0.0;         ///< objective of the header's convention (with 1/2).
+  double solve_time_us = 0.0;
+  bool warm_started = false;
+
+  [[nodiscard]] bool IsSolutionUsable() const noexcept {
+    return status == SolveStatus::kSolved || status == SolveStatus::kSolvedInaccurate;
+  }
+  [[nodiscard]] std::string BriefReport() const;
+};
+
+/// Sizes fixed at setup.
+struct MpcQpDims {
+  int horizon = 0;     ///< maximum number of stages N (>= 1).
+  int nx = 0;          ///< state size (must equal the template NX if fixed).
+  int nu = 0;          ///< input size (must equal the template NU if fixed).
+  int n_terminal = 0;  ///< rows of the terminal equality C x_N = d (0..nx).
+};
+
+/// Riccati-based interior-point solver. NX, NU are compile-time sizes or
+/// Eigen::Dynamic. Explicitly instantiated for (3,1), (9,3), (Dynamic,Dynamic).
+template <int NX, int NU>
+class MpcQpSolver {
+ public:
+  using StateVec = Eigen::Matrix<double, NX, 1>;
+  using InputVec = Eigen::Matrix<double, NU, 1>;
+  using MatXX = Eigen::Matrix<double, NX, NX>;
+  using MatUU = Eigen::Matrix<double, NU, NU>;
+  using MatXU = Eigen::Matrix<double, NX, NU>;
+  using MatUX = Eigen::Matrix<double, NU, NX>;
+  using MatTX = Eigen::Matrix<double, Eigen::Dynamic, NX, Eigen::ColMajor, NX, NX>;
+  using VecT = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, NX, 1>;
+  using MatXT = Eigen::Matrix<double, NX, Eigen::Dynamic,
+                              (NX == 1 ? Eigen::RowMajor : Eigen::ColMajor), NX, NX>;
+  using MatUT = Eigen::Matrix<double, NU, Eigen::Dynamic,
+                              (NU == 1 ? Eigen::RowMajor : Eigen::ColMajor), NU, NX>;
+  using MatTT = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, NX, NX>;
+
+  MpcQpSolver() = default;
+
+  /// Sizes every buffer (allocates). Data are reset to: A = I, B = 0, c = 0,
+  /// zero cost, infinite bounds, hard rows, C = 0, d = 0, x0 = 0.
+  /// Throws InputError for inconsistent sizes or invalid options.
+  void setup(const MpcQpDims& dims, const MpcQpOptions& options = {});
+
+  // ---- data updates (no allocation; InputError names the field) ----------
+  void set_options(const MpcQpOptions& options);
+  void set_horizon(int n_active);  ///< 1 <= n_active <= dims().horizon.
+  void set_initial_state(const StateVec& x0);
+  void set_dynamics(int k, const MatXX& A, const MatXU& B, const StateVec& c);
+  void set_dynamics_all(const MatXX& A, const MatXU& B, const StateVec& c);
+  /// Stage cost of stage k (0..N). R, S, r are unused at the last active stage.
+  void set_cost(int k, const MatXX& Q, const MatUU& R, const MatUX& S, const StateVec& q,
+                const InputVec& r);
+  void set_cost_all(const MatXX& Q, const MatUU& R, const MatUX& S, const StateVec& q,
+                    const InputVec& r);
+  void set_linear_cost(int k, const StateVec& q, const InputVec& r);
+  void set_state_bounds(int k, const StateVec& lb, const StateVec& ub);
+  void set_state_bounds_all(const StateVec& lb, const StateVec& ub);
+  void set_input_bounds(int k, const InputVec& lb, const InputVec& ub);
+  void set_input_bounds_all(const InputVec& lb, const InputVec& ub);
+  /// Soft (L1) state rows at stage k: weight(i) > 0 makes row i soft, 0 hard.
+  void set_soft_state_weights(int k, const StateVec& weight);
+  void set_terminal_constraint(const MatTX& C, const VecT& d);
+  void set_terminal_target(const VecT& d);
+
+  /// Solve the current problem. warm_shift < 0: cold start; warm_shift >= 0:
+  /// warm start from the previous solution shifted by that many stages (1 in
+  /// receding horizon, 0 for a re-solve). Allocates nothing.
+  const MpcQpSummary& solve(int warm_shift = -1);
+
+  // ---- results ------------------------------------------------------------
+  [[nodiscard]] const MpcQpSummary& summary() const noexcept { return summary_; }
+  [[nodiscard]] const MpcQpDims& dims() const noexcept { return dims_; }
+  [[nodiscard]] int horizon() const noexcept { return n_; }
+  [[nodiscard]] StateVec state(int k) const { return xs(k); }
+  [[nodiscard]] InputVec input(int k) const { return us(k); }
+  /// Dynamics multiplier of x_k = A x_{k-1} + ... (costate), k = 1..N.
+  [[nodiscard]] StateVec costate(int k) const { return pis(k); }
+  /// Multipliers of the lower / upper state bound rows at stage k (>= 0).
+  [[nodiscard]] StateVec state_lower_multiplier(int k) const;
+  [[nodiscard]] StateVec state_upper_multiplier(int k) const;
+  [[nodiscard]] InputVec input_lower_multiplier(int k) const;
+  [[nodiscard]] InputVec input_upper_multiplier(int k) const;
+  [[nodiscard]] const VecT& terminal_multiplier() const noexcept { return tnu_; }
+  /// Objective of the header's convention at the current iterate.
+  [[nodiscard]] double objective() const;
+  /// Number of decision variables (N nu + N nx) and of finite bound rows plus
+  /// terminal rows of the active horizon.
+  [[nodiscard]] int num_variables() const noexcept;
+  [[nodiscard]] int num_constraints() const;
+
+  // Raw data accessors (for KKT checks in tests).
+  [[nodiscard]] const MatXX& A(int k) const { return A_[k]; }
+  [[nodiscard]] const MatXU& B(int k) const { return B_[k]; }
+
+ private:
+  using XBlock = Eigen::Block<Eigen::VectorXd, NX, 1>;
+  using UBlock = Eigen::Block<Eigen::VectorXd, NU, 1>;
+  using XCBlock = Eigen::Block<const Eigen::VectorXd, NX, 1>;
+  using UCBlock = Eigen::Block<const Eigen::VectorXd, NU, 1>;
+  XBlock seg_x(Eigen::VectorXd& v, int k) { return XBlock(v, k * nx_, 0, nx_, 1); }
+  UBlock seg_u(Eigen::VectorXd& v, int k) { return UBlock(v, k * nu_, 0, nu_, 1); }
+  XCBlock seg_x(const Eigen::VectorXd& v, int k) const { return XCBlock(v, k * nx_, 0, nx_, 1); }
+  UCBlock seg_u(const Eigen::VectorXd& v, int k) const { return UCBlock(v, k * nu_, 0, nu_, 1); }
+  XCBlock xs(int k) const { return seg_x(x_, k); }
+  UCBlock us(int k) const { return seg_u(u_, k); }
+  XCBlock pis(int k) const { return seg_x(pi_, k); }
+
+  // One group of box rows (all states or all inputs) in flat storage, the
+  // same layout as the variable. Lower row: y - lb + s = t, upper row:
+  // ub - y + s = t, t >= 0 with multiplier l >= 0; soft rows add s >= 0 with
+  // multiplier e >= 0 and w - l - e = 0 (hard rows keep s = 0).
+  struct Boxes {
+    Eigen::VectorXd lb, ub, w;           // bounds, soft weight (0 = hard)
+    Eigen::VectorXd tl, tu, ll, lu;      // slacks and multipliers
+    Eigen::VectorXd sl, su, el, eu;      // soft violation and its multiplier
+    Eigen::VectorXd dtl, dtu, dll, dlu;  // steps
+    Eigen::VectorXd dsl, dsu, del, deu;
+    Eigen::VectorXd rl, ru, rbl, rbu;  // residuals rho_a (slack eq.), rho_b (soft dual)
+    Eigen::VectorXd al, au, dl, du;    // Newton: dlambda = a -/+ d dy
+    Eigen::VectorXd pl, pu, psl, psu;  // affine products (Mehrotra corrector)
+    Eigen::VectorXd g;                 // gradient contribution to the Newton system
+    void resize(int n);
+  };
+
+  void check_stage(int k, int last, const char* field) const;
+  void validate_data() const;
+  bool presolve_infeasible();
+  void initialize(int warm_shift);
+  void compute_residuals();
+  void barrier_terms(bool corrector, double sigma_mu);
+  bool factorize();
+  void solve_newton();
+  void recover_bound_steps(bool corrector, double sigma_mu);
+  void store_affine_products();
+  double max_step() const;
+  double trial_gap(double alpha) const;
+  void take_step(double alpha);
+  double complementarity_sum() const;
+  int complementarity_count() const;
+
+  MpcQpDims dims_;
+  MpcQpOptions options_;
+  MpcQpSummary summary_;
+  int nx_ = 0, nu_ = 0, nt_ = 0, n_ = 0;
+  bool has_solution_ = false;
+  int prev_n_ = 0;
+
+  // data
+  std::vector<MatXX> A_, Q_;
+  std::vector<MatXU> B_;
+  std::vector<MatUU> R_;
+  std::vector<MatUX> S_;
+  std::vector<StateVec> c_, q_;
+  std::vector<InputVec> r_;
+  StateVec x0_;
+  MatTX C_;
+  VecT d_;
+  Boxes bx_, bu_;
+
+  // iterates (flat: stage-major)
+  Eigen::VectorXd x_, u_, pi_;
+  VecT tnu_;
+
+  // residuals and Newton workspace
+  Eigen::VectorXd rdyn_, rx_, ru_;  // dynamics defect, stationarity (x, u)
+  VecT rterm_;
+  Eigen::VectorXd dx_, du_, pip_;  // steps and new costates
+  VecT nup_;
+  std::vector<MatXX> P_;
+  std::vector<MatUX> K_;
+  std::vector<Eigen::LLT<MatUU>> Re_llt_;
+  Eigen::VectorXd pvec_, kvec_;  // linear Riccati terms (flat)
+  Eigen::VectorXd gx_, gu_;      // Newton gradient (flat)
+  MatXT W_, Wtmp_;
+  MatUT BW_;
+  MatTT G_;
+  Eigen::LLT<MatTT> G_llt_;
+  VecT nu_rhs_;
+  // temporaries
+  MatXX AtP_, He_;
+  MatUX BtP_, Ge_;
+  MatUU Re_;
+  StateVec tx_, tx2_;
+  InputVec tu_;
+  double lin_scale_ = 1.0;
+};
+
+extern template class MpcQpSolver<3, 1>;
+extern template class MpcQpSolver<9, 3>;
+extern template class MpcQpSolver<Eigen::Dynamic, Eigen::Dynamic>;
+
+using MpcQpSolverX = MpcQpSolver<Eigen::Dynamic, Eigen::Dynamic>;
+
+}  // namespace quadgnc::opt

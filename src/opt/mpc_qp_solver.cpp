@@ -1,0 +1,1003 @@
+// Riccati-based primal-dual interior point for linear MPC (see mpc_qp.hpp).
+//
+// Notation of the box rows (one per finite bound side, flat over stages):
+//   lower: y - lb + s - t = 0 (rho_a),  t, l >= 0,  t l = mu
+//   upper: ub - y + s - t = 0 (rho_a),  t, l >= 0,  t l = mu
+//   soft rows only: w - l - e = 0 (rho_b),  s, e >= 0,  s e = mu
+// Newton elimination of (t, l, s, e) for one row gives
+//   dl = a - d dy (lower),  dl = a + d dy (upper)
+//   hard: d = l / t,              a = rc1 / t - d rho_a
+//   soft: den = t + l s / e,  d = l / den,
+//         a = (rc1 - l rho_a - l (rc2 - s rho_b) / e) / den
+// with rc1 = sigma mu - t l - [dt_aff dl_aff], rc2 = sigma mu - s e - [ds_aff de_aff].
+// The remaining system in (dx, du) is the LQ problem
+//   min 1/2 dz' (H + D) dz + g' dz  s.t. linearised dynamics and terminal rows,
+// with g = H z + q_lin - sum_lower (l + a) + sum_upper (l + a); its
+// multipliers are the new costates pi+ and terminal multiplier nu+.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "quadgnc/error.hpp"
+#include "quadgnc/opt/mpc_qp.hpp"
+
+namespace quadgnc::opt {
+
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+template <typename Derived>
+bool all_finite(const Eigen::MatrixBase<Derived>& m) {
+  return m.allFinite();
+}
+
+std::string stage_field(const char* field, int k) {
+  return std::string(field) + "[" + std::to_string(k) + "]";
+}
+}  // namespace
+
+const char* ToString(SolveStatus status) noexcept {
+  switch (status) {
+    case SolveStatus::kNotRun:
+      return "not_run";
+    case SolveStatus::kSolved:
+      return "solved";
+    case SolveStatus::kSolvedInaccurate:
+      return "solved_inaccurate";
+    case SolveStatus::kIterationLimit:
+      return "iteration_limit";
+    case SolveStatus::kTimeLimit:
+      return "time_limit";
+    case SolveStatus::kPrimalInfeasible:
+      return "primal_infeasible";
+    case SolveStatus::kDualInfeasible:
+      return "dual_infeasible";
+    case SolveStatus::kNumericalFailure:
+      return "numerical_failure";
+  }
+  return "unknown";
+}
+
+std::string MpcQpOptions::validate() const {
+  auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
+  if (max_iterations < 1) return "max_iterations: must be >= 1";
+  if (!std::isfinite(time_limit_us) || time_limit_us < 0.0)
+    return "time_limit_us: must be finite and >= 0 (0 = no limit)";
+  if (!positive(tol_primal)) return "tol_primal: must be positive and finite";
+  if (!positive(tol_dual)) return "tol_dual: must be positive and finite";
+  if (!positive(tol_gap)) return "tol_gap: must be positive and finite";
+  if (!(fraction_to_boundary > 0.0 && fraction_to_boundary < 1.0))
+    return "fraction_to_boundary: must be in (0, 1)";
+  if (!std::isfinite(regularization) || regularization < 0.0)
+    return "regularization: must be finite and >= 0";
+  if (!positive(initial_slack)) return "initial_slack: must be positive and finite";
+  if (!positive(divergence_threshold)) return "divergence_threshold: must be positive and finite";
+  return {};
+}
+
+void MpcQpOptions::check() const {
+  const std::string reason = validate();
+  if (!reason.empty()) {
+    const auto colon = reason.find(':');
+    throw InputError("MpcQpOptions." + reason.substr(0, colon), reason.substr(colon + 2));
+  }
+}
+
+std::string MpcQpSummary::BriefReport() const {
+  std::ostringstream os;
+  os << "status " << ToString(status) << ", iterations " << iterations << ", objective "
+     << objective << ", primal residual " << primal_residual << ", dual residual " << dual_residual
+     << ", gap " << gap << ", time " << solve_time_us << " us"
+     << (warm_started ? " (warm)" : " (cold)");
+  return os.str();
+}
+
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::Boxes::resize(int n) {
+  for (Eigen::VectorXd* v :
+       {&lb,  &ub,  &w,   &tl, &tu, &ll,  &lu,  &sl, &su, &el, &eu, &dtl, &dtu, &dll, &dlu, &dsl,
+        &dsu, &del, &deu, &rl, &ru, &rbl, &rbu, &al, &au, &dl, &du, &pl,  &pu,  &psl, &psu, &g}) {
+    v->setZero(n);
+  }
+  lb.setConstant(-kInf);
+  ub.setConstant(kInf);
+}
+
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::setup(const MpcQpDims& dims, const MpcQpOptions& options) {
+  options.check();
+  if (dims.horizon < 1) throw InputError("MpcQpDims.horizon", "must be >= 1");
+  if (dims.nx < 1 || (NX != Eigen::Dynamic && dims.nx != NX))
+    throw InputError("MpcQpDims.nx", "must be >= 1 and equal the template size");
+  if (dims.nu < 1 || (NU != Eigen::Dynamic && dims.nu != NU))
+    throw InputError("MpcQpDims.nu", "must be >= 1 and equal the template size");
+  if (dims.n_terminal < 0 || dims.n_terminal > dims.nx)
+    throw InputError("MpcQpDims.n_terminal", "must be in [0, nx]");
+  dims_ = dims;
+  options_ = options;
+  nx_ = dims.nx;
+  nu_ = dims.nu;
+  nt_ = dims.n_terminal;
+  n_ = dims.horizon;
+  const int N = dims.horizon;
+  const MatXX I = MatXX::Identity(nx_, nx_);
+  A_.assign(N, I);
+  B_.assign(N, MatXU::Zero(nx_, nu_));
+  c_.assign(N, StateVec::Zero(nx_));
+  Q_.assign(N + 1, MatXX::Zero(nx_, nx_));
+  R_.assign(N + 1, MatUU::Zero(nu_, nu_));
+  S_.assign(N + 1, MatUX::Zero(nu_, nx_));
+  q_.assign(N + 1, StateVec::Zero(nx_));
+  r_.assign(N + 1, InputVec::Zero(nu_));
+  x0_ = StateVec::Zero(nx_);
+  C_ = MatTX::Zero(nt_, nx_);
+  d_ = VecT::Zero(nt_);
+  bx_.resize((N + 1) * nx_);
+  bu_.resize(N * nu_);
+  x_.setZero((N + 1) * nx_);
+  u_.setZero(N * nu_);
+  pi_.setZero((N + 1) * nx_);
+  tnu_ = VecT::Zero(nt_);
+  rdyn_.setZero(N * nx_);
+  rx_.setZero((N + 1) * nx_);
+  ru_.setZero(N * nu_);
+  rterm_ = VecT::Zero(nt_);
+  dx_.setZero((N + 1) * nx_);
+  du_.setZero(N * nu_);
+  pip_.setZero((N + 1) * nx_);
+  nup_ = VecT::Zero(nt_);
+  P_.assign(N + 1, MatXX::Zero(nx_, nx_));
+  K_.assign(N, MatUX::Zero(nu_, nx_));
+  Re_llt_.assign(N, Eigen::LLT<MatUU>(nu_));
+  for (auto& llt : Re_llt_) llt.compute(MatUU::Identity(nu_, nu_));
+  pvec_.setZero((N + 1) * nx_);
+  kvec_.setZero(N * nu_);
+  gx_.setZero((N + 1) * nx_);
+  gu_.setZero(N * nu_);
+  W_ = MatXT::Zero(nx_, nt_);
+  Wtmp_ = MatXT::Zero(nx_, nt_);
+  BW_ = MatUT::Zero(nu_, nt_);
+  G_ = MatTT::Zero(nt_, nt_);
+  G_llt_ = Eigen::LLT<MatTT>(nt_);
+  G_llt_.compute(MatTT::Identity(nt_, nt_));
+  nu_rhs_ = VecT::Zero(nt_);
+  AtP_ = MatXX::Zero(nx_, nx_);
+  He_ = MatXX::Zero(nx_, nx_);
+  BtP_ = MatUX::Zero(nu_, nx_);
+  Ge_ = MatUX::Zero(nu_, nx_);
+  Re_ = MatUU::Zero(nu_, nu_);
+  tx_ = StateVec::Zero(nx_);
+  tx2_ = StateVec::Zero(nx_);
+  tu_ = InputVec::Zero(nu_);
+  has_solution_ = false;
+  prev_n_ = n_;
+  summary_ = MpcQpSummary{};
+}
+
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::check_stage(int k, int last, const char* field) const {
+  if (nx_ == 0) throw InputError(field, "setup() has not been called");
+  if (k < 0 || k > last) throw InputError(stage_field(field, k), "stage index out of range");
+}
+
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::set_options(const MpcQpOptions& options) {
+  options.check();
+  options_ = options;
+}
+
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::set_horizon(int n_active) {
+  if (n_active < 1 || n_active > dims_.horizon)
+    throw InputError("horizon", "must be in [1, setup horizon]");
+  n_ = n_active;
+}
+
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::set_initial_state(const StateVec& x0) {
+  if (x0.size() != nx_ || !all_finite(x0)) throw InputError("x0", "must be finite, size nx");
+  x0_ = x0;
+}
+
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::set_dynamics(int k, const MatXX& A, const MatXU& B, const StateVec& c) {
+  check_stage(k, dims_.horizon - 1, "dynamics");
+  if (A.rows() != nx_ || A.cols() != nx_ || !all_finite(A))
+    throw InputError(stage_field("A", k), "must be finite, nx x nx");
+  if (B.rows() != nx_ || B.cols() != nu_ || !all_finite(B))
+    throw InputError(stage_field("B", k), "must be finite, nx x nu");
+  if (c.size() != nx_ || !all_finite(c)) throw InputError(stage_field("c", k), "must be finite");
+  A_[k] = A;
+  B_[k] = B;
+  c_[k] = c;
+}
+
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::set_dynamics_all(const MatXX& A, const MatXU& B, const StateVec& c) {
+  for (int k = 0; k < dims_.horizon; ++k) set_dynamics(k, A, B, c);
+}
+
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::set_cost(int k, const MatXX& Q, const MatUU& R, const MatUX& S,
+                                   const StateVec& q, const InputVec& r) {
+  check_stage(k, dims_.horizon, "cost");
+  if (Q.rows() != nx_ || Q.cols() != nx_ || !all_finite(Q))
+    throw InputError(stage_field("Q", k), "must be finite, nx x nx");
+  if (R.rows() != nu_ || R.cols() != nu_ || !all_finite(R))
+    throw InputError(stage_field("R", k), "must be finite, nu x nu");
+  if (S.rows() != nu_ || S.cols() != nx_ || !all_finite(S))
+    throw InputError(stage_field("S", k), "must be finite, nu x nx");
+  Q_[k] = 0.5 * (Q + Q.transpose());
+  R_[k] = 0.5 * (R + R.transpose());
+  S_[k] = S;
+  set_linear_cost(k, q, r);
+}
+
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::set_cost_all(const MatXX& Q, const MatUU& R, const MatUX& S,
+                                       const StateVec& q, const InputVec& r) {
+  for (int k = 0; k <= dims_.horizon; ++k) set_cost(k, Q, R, S, q, r);
+}
+
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::set_linear_cost(int k, const StateVec& q, const InputVec& r) {
+  check_stage(k, dims_.horizon, "cost");
+  if (q.size() != nx_ || !all_finite(q)) throw InputError(stage_field("q", k), "must be finite");
+  if (r.size() != nu_ || !all_finite(r)) throw InputError(stage_field("r", k), "must be finite");
+  q_[k] = q;
+  r_[k] = r;
+}
+
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::set_state_bounds(int k, const StateVec& lb, const StateVec& ub) {
+  check_stage(k, dims_.horizon, "state_bounds");
+  if (lb.size() != nx_ || ub.size() != nx_)
+    throw InputError(stage_field("state_bounds", k), "size must be nx");
+  for (int i = 0; i < nx_; ++i) {
+    if (std::isnan(lb(i)) || std::isnan(ub(i)) || lb(i) == kInf || ub(i) == -kInf)
+      throw InputError(stage_field("state_bounds", k), "NaN or wrong-signed infinite bound");
+    if (lb(i) > ub(i)) throw InputError(stage_field("state_bounds", k), "lb > ub");
+  }
+  seg_x(bx_.lb, k) = lb;
+  seg_x(bx_.ub, k) = ub;
+}
+
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::set_state_bounds_all(const StateVec& lb, const StateVec& ub) {
+  for (int k = 0; k <= dims_.horizon; ++k) set_state_bounds(k, lb, ub);
+}
+
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::set_input_bounds(int k, const InputVec& lb, const InputVec& ub) {
+  check_stage(k, dims_.horizon - 1, "input_bounds");
+  if (lb.size() != nu_ || ub.size() != nu_)
+    throw InputError(stage_field("input_bounds", k), "size must be nu");
+  for (int i = 0; i < nu_; ++i) {
+    if (std::isnan(lb(i)) || std::isnan(ub(i)) || lb(i) == kInf || ub(i) == -kInf)
+      throw InputError(stage_field("input_bounds", k), "NaN or wrong-signed infinite bound");
+    if (lb(i) > ub(i)) throw InputError(stage_field("input_bounds", k), "lb > ub");
+  }
+  seg_u(bu_.lb, k) = lb;
+  seg_u(bu_.ub, k) = ub;
+}
+
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::set_input_bounds_all(const InputVec& lb, const InputVec& ub) {
+  for (int k = 0; k < dims_.horizon; ++k) set_input_bounds(k, lb, ub);
+}
+
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::set_soft_state_weights(int k, const StateVec& weight) {
+  check_stage(k, dims_.horizon, "soft_state_weights");
+  if (weight.size() != nx_ || !all_finite(weight) || (weight.array() < 0.0).any())
+    throw InputError(stage_field("soft_state_weights", k), "must be finite and >= 0, size nx");
+  seg_x(bx_.w, k) = weight;
+}
+
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::set_terminal_constraint(const MatTX& C, const VecT& d) {
+  if (C.rows() != nt_ || C.cols() != nx_ || !all_finite(C))
+    throw InputError("terminal.C", "must be finite, n_terminal x nx");
+  C_ = C;
+  set_terminal_target(d);
+}
+
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::set_terminal_target(const VecT& d) {
+  if (d.size() != nt_ || !all_finite(d))
+    throw InputError("terminal.d", "must be finite, size n_terminal");
+  d_ = d;
+}
+
+template <int NX, int NU>
+typename MpcQpSolver<NX, NU>::StateVec MpcQpSolver<NX, NU>::state_lower_multiplier(int k) const {
+  return seg_x(bx_.ll, k);
+}
+template <int NX, int NU>
+typename MpcQpSolver<NX, NU>::StateVec MpcQpSolver<NX, NU>::state_upper_multiplier(int k) const {
+  return seg_x(bx_.lu, k);
+}
+template <int NX, int NU>
+typename MpcQpSolver<NX, NU>::InputVec MpcQpSolver<NX, NU>::input_lower_multiplier(int k) const {
+  return seg_u(bu_.ll, k);
+}
+template <int NX, int NU>
+typename MpcQpSolver<NX, NU>::InputVec MpcQpSolver<NX, NU>::input_upper_multiplier(int k) const {
+  return seg_u(bu_.lu, k);
+}
+
+template <int NX, int NU>
+int MpcQpSolver<NX, NU>::num_variables() const noexcept {
+  return n_ * (nx_ + nu_);
+}
+
+template <int NX, int NU>
+int MpcQpSolver<NX, NU>::num_constraints() const {
+  int m = nt_;
+  for (int i = nx_; i < (n_ + 1) * nx_; ++i) {
+    m += std::isfinite(bx_.lb(i)) ? 1 : 0;
+    m += std::isfinite(bx_.ub(i)) ? 1 : 0;
+  }
+  for (int i = 0; i < n_ * nu_; ++i) {
+    m += std::isfinite(bu_.lb(i)) ? 1 : 0;
+    m += std::isfinite(bu_.ub(i)) ? 1 : 0;
+  }
+  return m;
+}
+
+template <int NX, int NU>
+double MpcQpSolver<NX, NU>::objective() const {
+  double f = 0.0;
+  for (int k = 0; k <= n_; ++k) {
+    const auto x = xs(k);
+    f += 0.5 * x.dot(Q_[k] * x) + q_[k].dot(x);
+    if (k < n_) {
+      const auto u = us(k);
+      f += 0.5 * u.dot(R_[k] * u) + u.dot(S_[k] * x) + r_[k].dot(u);
+    }
+  }
+  for (int i = nx_; i < (n_ + 1) * nx_; ++i) {
+    if (bx_.w(i) > 0.0) {
+      f += bx_.w(i) * (std::max(0.0, bx_.lb(i) - x_(i)) + std::max(0.0, x_(i) - bx_.ub(i)));
+    }
+  }
+  return f;
+}
+
+// ---- presolve: interval propagation of the reachable box --------------------
+template <int NX, int NU>
+bool MpcQpSolver<NX, NU>::presolve_infeasible() {
+  // tx_ / tx2_ hold the lower / upper corner of an outer box of the reachable
+  // set of x_k; an empty intersection with a hard state box, or a terminal
+  // row whose interval misses d, proves infeasibility.
+  StateVec lo = x0_, hi = x0_;
+  for (int k = 0; k < n_; ++k) {
+    const auto ulb = seg_u(bu_.lb, k);
+    const auto uub = seg_u(bu_.ub, k);
+    for (int i = 0; i < nx_; ++i) {
+      double l = c_[k](i), h = c_[k](i);
+      for (int j = 0; j < nx_; ++j) {
+        const double a = A_[k](i, j);
+        if (a > 0.0) {
+          l += a * lo(j);
+          h += a * hi(j);
+        } else if (a < 0.0) {
+          l += a * hi(j);
+          h += a * lo(j);
+        }
+      }
+      for (int j = 0; j < nu_; ++j) {
+        const double b = B_[k](i, j);
+        if (b > 0.0) {
+          l += b * ulb(j);
+          h += b * uub(j);
+        } else if (b < 0.0) {
+          l += b * uub(j);
+          h += b * ulb(j);
+        }
+      }
+      tx_(i) = l;
+      tx2_(i) = h;
+    }
+    const int base = (k + 1) * nx_;
+    for (int i = 0; i < nx_; ++i) {
+      if (bx_.w(base + i) == 0.0) {
+        tx_(i) = std::max(tx_(i), bx_.lb(base + i));
+        tx2_(i) = std::min(tx2_(i), bx_.ub(base + i));
+      }
+      const double scale = 1.0 + std::max(std::abs(tx_(i)), std::abs(tx2_(i)));
+      if (std::isfinite(scale) && tx_(i) > tx2_(i) + 1e-9 * scale) return true;
+      if (tx_(i) > tx2_(i)) tx_(i) = tx2_(i) = 0.5 * (tx_(i) + tx2_(i));
+    }
+    lo = tx_;
+    hi = tx2_;
+  }
+  for (int r = 0; r < nt_; ++r) {
+    double l = 0.0, h = 0.0;
+    for (int j = 0; j < nx_; ++j) {
+      const double cc = C_(r, j);
+      if (cc > 0.0) {
+        l += cc * lo(j);
+        h += cc * hi(j);
+      } else if (cc < 0.0) {
+        l += cc * hi(j);
+        h += cc * lo(j);
+      }
+    }
+    const double scale = 1.0 + std::abs(d_(r));
+    if (d_(r) < l - 1e-9 * scale || d_(r) > h + 1e-9 * scale) return true;
+  }
+  return false;
+}
+
+// ---- initial point -----------------------------------------------------------
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::initialize(int warm_shift) {
+  const double s0 = options_.initial_slack;
+  const bool warm = warm_shift >= 0 && has_solution_;
+  if (warm) {
+    // Shift the previous primal-dual iterate by warm_shift stages (repeat the
+    // last stage), then move slacks and multipliers back into the interior.
+    const int pn = prev_n_;
+    for (int k = 0; k <= n_; ++k) {
+      const int src = std::min(k + warm_shift, pn);
+      if (src != k) {
+        seg_x(x_, k) = seg_x(x_, src);
+        seg_x(pi_, k) = seg_x(pi_, src);
+        for (Eigen::VectorXd* v : {&bx_.ll, &bx_.lu, &bx_.el, &bx_.eu})
+          seg_x(*v, k) = seg_x(*v, src);
+      }
+      if (k < n_) {
+        const int su = std::min(k + warm_shift, pn - 1);
+        if (su != k) {
+          seg_u(u_, k) = seg_u(u_, su);
+          for (Eigen::VectorXd* v : {&bu_.ll, &bu_.lu}) seg_u(*v, k) = seg_u(*v, su);
+        }
+      }
+    }
+  } else {
+    u_.setZero();
+    for (int i = 0; i < n_ * nu_; ++i) u_(i) = std::clamp(0.0, bu_.lb(i), bu_.ub(i));
+    seg_x(x_, 0) = x0_;
+    for (int k = 0; k < n_; ++k) {
+      seg_x(x_, k + 1).noalias() = A_[k] * seg_x(x_, k);
+      seg_x(x_, k + 1).noalias() += B_[k] * seg_u(u_, k);
+      seg_x(x_, k + 1) += c_[k];
+    }
+    pi_.setZero();
+    tnu_.setZero();
+  }
+  seg_x(x_, 0) = x0_;
+  const double floor = warm ? 1e-2 * s0 : s0;
+  auto init_rows = [&](Boxes& b, const Eigen::VectorXd& y, int begin, int end) {
+    for (int i = begin; i < end; ++i) {
+      const bool fl = std::isfinite(b.lb(i)), fu = std::isfinite(b.ub(i));
+      double width = (fl && fu) ? b.ub(i) - b.lb(i) : kInf;
+      const double tmin = std::min(floor, width > 0.0 ? 0.5 * width : floor);
+      const bool soft = b.w(i) > 0.0;
+      for (int side = 0; side < 2; ++side) {
+        const bool active = side == 0 ? fl : fu;
+        double& t = side == 0 ? b.tl(i) : b.tu(i);
+        double& l = side == 0 ? b.ll(i) : b.lu(i);
+        double& s = side == 0 ? b.sl(i) : b.su(i);
+        double& e = side == 0 ? b.el(i) : b.eu(i);
+        if (!active) {
+          t = 1.0;
+          l = 0.0;
+          s = 0.0;
+          e = 0.0;
+          continue;
+        }
+        const double slack = side == 0 ? y(i) - b.lb(i) : b.ub(i) - y(i);
+        if (soft) {
+          s = tmin + std::max(0.0, -slack);
+          t = slack + s;
+          l = warm ? std::clamp(l, 0.1 * b.w(i), 0.9 * b.w(i)) : 0.5 * b.w(i);
+          e = b.w(i) - l;
+        } else {
+          t = std::max(slack, tmin);
+          l = warm ? std::max(l, floor) : s0;
+          s = 0.0;
+          e = 0.0;
+        }
+      }
+    }
+  };
+  init_rows(bx_, x_, nx_, (n_ + 1) * nx_);
+  init_rows(bu_, u_, 0, n_ * nu_);
+  if (!warm) {
+    (void)0;
+  } else if (nt_ > 0 && !tnu_.allFinite()) {
+    tnu_.setZero();
+  }
+  summary_.warm_started = warm;
+}
+
+// ---- residuals -----------------------------------------------------------------
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::compute_residuals() {
+  double rp = 0.0, rd = 0.0;
+  for (int k = 0; k < n_; ++k) {
+    auto r = seg_x(rdyn_, k);
+    r.noalias() = A_[k] * xs(k);
+    r.noalias() += B_[k] * us(k);
+    r += c_[k] - xs(k + 1);
+    rp = std::max(rp, r.template lpNorm<Eigen::Infinity>());
+  }
+  if (nt_ > 0) {
+    rterm_.noalias() = d_ - C_ * xs(n_);
+    rp = std::max(rp, rterm_.template lpNorm<Eigen::Infinity>());
+  }
+  // Stationarity in x (stages 1..N) and u (0..N-1).
+  for (int k = 1; k <= n_; ++k) {
+    auto r = seg_x(rx_, k);
+    r.noalias() = Q_[k] * xs(k);
+    r += q_[k] - pis(k);
+    if (k < n_) {
+      r.noalias() += S_[k].transpose() * us(k);
+      r.noalias() += A_[k].transpose() * pis(k + 1);
+    } else if (nt_ > 0) {
+      r.noalias() += C_.transpose() * tnu_;
+    }
+    r -= seg_x(bx_.ll, k) - seg_x(bx_.lu, k);
+    rd = std::max(rd, r.template lpNorm<Eigen::Infinity>());
+  }
+  for (int k = 0; k < n_; ++k) {
+    auto r = seg_u(ru_, k);
+    r.noalias() = R_[k] * us(k);
+    r.noalias() += S_[k] * xs(k);
+    r += r_[k];
+    r.noalias() += B_[k].transpose() * pis(k + 1);
+    r -= seg_u(bu_.ll, k) - seg_u(bu_.lu, k);
+    rd = std::max(rd, r.template lpNorm<Eigen::Infinity>());
+  }
+  auto rows = [&](Boxes& b, const Eigen::VectorXd& y, int begin, int end) {
+    for (int i = begin; i < end; ++i) {
+      if (std::isfinite(b.lb(i))) {
+        b.rl(i) = y(i) - b.lb(i) + b.sl(i) - b.tl(i);
+        rp = std::max(rp, std::abs(b.rl(i)));
+        if (b.w(i) > 0.0) {
+          b.rbl(i) = b.w(i) - b.ll(i) - b.el(i);
+          rd = std::max(rd, std::abs(b.rbl(i)));
+        }
+      }
+      if (std::isfinite(b.ub(i))) {
+        b.ru(i) = b.ub(i) - y(i) + b.su(i) - b.tu(i);
+        rp = std::max(rp, std::abs(b.ru(i)));
+        if (b.w(i) > 0.0) {
+          b.rbu(i) = b.w(i) - b.lu(i) - b.eu(i);
+          rd = std::max(rd, std::abs(b.rbu(i)));
+        }
+      }
+    }
+  };
+  rows(bx_, x_, nx_, (n_ + 1) * nx_);
+  rows(bu_, u_, 0, n_ * nu_);
+  summary_.primal_residual = rp;
+  summary_.dual_residual = rd / lin_scale_;
+}
+
+template <int NX, int NU>
+double MpcQpSolver<NX, NU>::complementarity_sum() const {
+  double s = 0.0;
+  auto rows = [&](const Boxes& b, int begin, int end) {
+    for (int i = begin; i < end; ++i) {
+      if (std::isfinite(b.lb(i))) s += b.tl(i) * b.ll(i) + b.sl(i) * b.el(i);
+      if (std::isfinite(b.ub(i))) s += b.tu(i) * b.lu(i) + b.su(i) * b.eu(i);
+    }
+  };
+  rows(bx_, nx_, (n_ + 1) * nx_);
+  rows(bu_, 0, n_ * nu_);
+  return s;
+}
+
+template <int NX, int NU>
+int MpcQpSolver<NX, NU>::complementarity_count() const {
+  int m = 0;
+  auto rows = [&](const Boxes& b, int begin, int end) {
+    for (int i = begin; i < end; ++i) {
+      const int per = b.w(i) > 0.0 ? 2 : 1;
+      if (std::isfinite(b.lb(i))) m += per;
+      if (std::isfinite(b.ub(i))) m += per;
+    }
+  };
+  rows(bx_, nx_, (n_ + 1) * nx_);
+  rows(bu_, 0, n_ * nu_);
+  return m;
+}
+
+// ---- barrier terms of the Newton system ---------------------------------------
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::barrier_terms(bool corrector, double sigma_mu) {
+  auto rows = [&](Boxes& b, int begin, int end) {
+    for (int i = begin; i < end; ++i) {
+      double g = 0.0;
+      b.dl(i) = 0.0;
+      b.du(i) = 0.0;
+      const bool soft = b.w(i) > 0.0;
+      if (std::isfinite(b.lb(i))) {
+        const double t = b.tl(i), l = b.ll(i);
+        const double rc1 = corrector ? sigma_mu - t * l - b.pl(i) : -t * l;
+        if (soft) {
+          const double s = b.sl(i), e = b.el(i);
+          const double rc2 = corrector ? sigma_mu - s * e - b.psl(i) : -s * e;
+          const double den = t + l * s / e;
+          b.dl(i) = l / den;
+          b.al(i) = (rc1 - l * b.rl(i) - l * (rc2 - s * b.rbl(i)) / e) / den;
+        } else {
+          b.dl(i) = l / t;
+          b.al(i) = rc1 / t - b.dl(i) * b.rl(i);
+        }
+        g -= l + b.al(i);
+      }
+      if (std::isfinite(b.ub(i))) {
+        const double t = b.tu(i), l = b.lu(i);
+        const double rc1 = corrector ? sigma_mu - t * l - b.pu(i) : -t * l;
+        if (soft) {
+          const double s = b.su(i), e = b.eu(i);
+          const double rc2 = corrector ? sigma_mu - s * e - b.psu(i) : -s * e;
+          const double den = t + l * s / e;
+          b.du(i) = l / den;
+          b.au(i) = (rc1 - l * b.ru(i) - l * (rc2 - s * b.rbu(i)) / e) / den;
+        } else {
+          b.du(i) = l / t;
+          b.au(i) = rc1 / t - b.du(i) * b.ru(i);
+        }
+        g += l + b.au(i);
+      }
+      b.g(i) = g;
+    }
+  };
+  rows(bx_, nx_, (n_ + 1) * nx_);
+  rows(bu_, 0, n_ * nu_);
+  // Newton gradient g = H z + q_lin + barrier contribution.
+  for (int k = 1; k <= n_; ++k) {
+    auto g = seg_x(gx_, k);
+    g.noalias() = Q_[k] * xs(k);
+    g += q_[k] + seg_x(bx_.g, k);
+    if (k < n_) g.noalias() += S_[k].transpose() * us(k);
+  }
+  for (int k = 0; k < n_; ++k) {
+    auto g = seg_u(gu_, k);
+    g.noalias() = R_[k] * us(k);
+    g.noalias() += S_[k] * xs(k);
+    g += r_[k] + seg_u(bu_.g, k);
+  }
+}
+
+// ---- Riccati factorisation ------------------------------------------------------
+template <int NX, int NU>
+bool MpcQpSolver<NX, NU>::factorize() {
+  P_[n_] = Q_[n_];
+  P_[n_].diagonal() += seg_x(bx_.dl, n_) + seg_x(bx_.du, n_);
+  if (nt_ > 0) {
+    W_ = C_.transpose();
+    G_.setZero();
+  }
+  for (int k = n_ - 1; k >= 0; --k) {
+    const MatXX& P = P_[k + 1];
+    BtP_.noalias() = B_[k].transpose() * P;
+    Re_ = R_[k];
+    Re_.noalias() += BtP_ * B_[k];
+    Re_.diagonal() += seg_u(bu_.dl, k) + seg_u(bu_.du, k);
+    Re_.diagonal().array() += options_.regularization;
+    Ge_ = S_[k];
+    Ge_.noalias() += BtP_ * A_[k];
+    Re_llt_[k].compute(Re_);
+    if (Re_llt_[k].info() != Eigen::Success) return false;
+    K_[k] = -Ge_;
+    Re_llt_[k].solveInPlace(K_[k]);
+    if (nt_ > 0) {
+      // G += (B'W)' Re^{-1} (B'W);  W <- A'W + K'(B'W)
+      BW_.noalias() = B_[k].transpose() * W_;
+      Wtmp_.noalias() = A_[k].transpose() * W_;
+      Wtmp_.noalias() += K_[k].transpose() * BW_;
+      Re_llt_[k].matrixL().solveInPlace(BW_);
+      G_.noalias() += BW_.transpose() * BW_;
+      W_ = Wtmp_;
+    }
+    if (k >= 1) {
+      MatXX& Pk = P_[k];
+      AtP_.noalias() = A_[k].transpose() * P;
+      Pk = Q_[k];
+      Pk.noalias() += AtP_ * A_[k];
+      Pk.noalias() += Ge_.transpose() * K_[k];
+      Pk.diagonal() += seg_x(bx_.dl, k) + seg_x(bx_.du, k);
+      He_ = Pk.transpose();
+      Pk = 0.5 * (Pk + He_);
+    }
+  }
+  if (nt_ > 0) {
+    const double reg = 1e-13 * (1.0 + G_.diagonal().cwiseAbs().maxCoeff());
+    G_.diagonal().array() += reg;
+    G_llt_.compute(G_);
+    if (G_llt_.info() != Eigen::Success) return false;
+  }
+  return true;
+}
+
+// ---- Newton step for the current right-hand side ----------------------------
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::solve_newton() {
+  const int passes = nt_ > 0 ? 2 : 1;
+  nup_.setZero();
+  for (int pass = 0; pass < passes; ++pass) {
+    // Backward: p_N = g_N + C' nu; p_k = g_x + A' (P c + p) + K' g_u.
+    seg_x(pvec_, n_) = seg_x(gx_, n_);
+    if (nt_ > 0) seg_x(pvec_, n_).noalias() += C_.transpose() * nup_;
+    for (int k = n_ - 1; k >= 0; --k) {
+      tx_ = seg_x(pvec_, k + 1);
+      tx_.noalias() += P_[k + 1] * seg_x(rdyn_, k);
+      tu_ = seg_u(gu_, k);
+      tu_.noalias() += B_[k].transpose() * tx_;
+      auto kk = seg_u(kvec_, k);
+      kk = -tu_;
+      Re_llt_[k].solveInPlace(kk);
+      if (k >= 1) {
+        auto p = seg_x(pvec_, k);
+        p = seg_x(gx_, k);
+        p.noalias() += A_[k].transpose() * tx_;
+        p.noalias() += K_[k].transpose() * tu_;
+      }
+    }
+    // Forward: du = K dx + k; dx+ = A dx + B du + c; pi+ = P dx + p.
+    seg_x(dx_, 0).setZero();
+    for (int k = 0; k < n_; ++k) {
+      auto du = seg_u(du_, k);
+      du = seg_u(kvec_, k);
+      du.noalias() += K_[k] * seg_x(dx_, k);
+      auto dxn = seg_x(dx_, k + 1);
+      dxn = seg_x(rdyn_, k);
+      dxn.noalias() += A_[k] * seg_x(dx_, k);
+      dxn.noalias() += B_[k] * du;
+      auto pn = seg_x(pip_, k + 1);
+      pn = seg_x(pvec_, k + 1);
+      pn.noalias() += P_[k + 1] * dxn;
+    }
+    if (nt_ > 0 && pass == 0) {
+      // C (dx_N^0 - G nu) = rterm  ->  nu = G^{-1} (C dx_N^0 - rterm).
+      nu_rhs_.noalias() = C_ * seg_x(dx_, n_);
+      nu_rhs_ -= rterm_;
+      nup_ = G_llt_.solve(nu_rhs_);
+    }
+  }
+}
+
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::recover_bound_steps(bool corrector, double sigma_mu) {
+  auto rows = [&](Boxes& b, const Eigen::VectorXd& dy, int begin, int end) {
+    for (int i = begin; i < end; ++i) {
+      const bool soft = b.w(i) > 0.0;
+      if (std::isfinite(b.lb(i))) {
+        b.dll(i) = b.al(i) - b.dl(i) * dy(i);
+        b.dsl(i) = 0.0;
+        if (soft) {
+          const double s = b.sl(i), e = b.el(i);
+          const double rc2 = corrector ? sigma_mu - s * e - b.psl(i) : -s * e;
+          b.dsl(i) = (rc2 - s * b.rbl(i)) / e + (s / e) * b.dll(i);
+          b.del(i) = b.rbl(i) - b.dll(i);
+        }
+        b.dtl(i) = dy(i) + b.dsl(i) + b.rl(i);
+      }
+      if (std::isfinite(b.ub(i))) {
+        b.dlu(i) = b.au(i) + b.du(i) * dy(i);
+        b.dsu(i) = 0.0;
+        if (soft) {
+          const double s = b.su(i), e = b.eu(i);
+          const double rc2 = corrector ? sigma_mu - s * e - b.psu(i) : -s * e;
+          b.dsu(i) = (rc2 - s * b.rbu(i)) / e + (s / e) * b.dlu(i);
+          b.deu(i) = b.rbu(i) - b.dlu(i);
+        }
+        b.dtu(i) = -dy(i) + b.dsu(i) + b.ru(i);
+      }
+    }
+  };
+  rows(bx_, dx_, nx_, (n_ + 1) * nx_);
+  rows(bu_, du_, 0, n_ * nu_);
+}
+
+template <int NX, int NU>
+double MpcQpSolver<NX, NU>::max_step() const {
+  double alpha = 1e300;  // unclipped: the caller applies min(1, tau alpha)
+  auto ratio = [&](double v, double dv) {
+    if (dv < 0.0) alpha = std::min(alpha, -v / dv);
+  };
+  auto rows = [&](const Boxes& b, int begin, int end) {
+    for (int i = begin; i < end; ++i) {
+      const bool soft = b.w(i) > 0.0;
+      if (std::isfinite(b.lb(i))) {
+        ratio(b.tl(i), b.dtl(i));
+        ratio(b.ll(i), b.dll(i));
+        if (soft) {
+          ratio(b.sl(i), b.dsl(i));
+          ratio(b.el(i), b.del(i));
+        }
+      }
+      if (std::isfinite(b.ub(i))) {
+        ratio(b.tu(i), b.dtu(i));
+        ratio(b.lu(i), b.dlu(i));
+        if (soft) {
+          ratio(b.su(i), b.dsu(i));
+          ratio(b.eu(i), b.deu(i));
+        }
+      }
+    }
+  };
+  rows(bx_, nx_, (n_ + 1) * nx_);
+  rows(bu_, 0, n_ * nu_);
+  return alpha;
+}
+
+template <int NX, int NU>
+double MpcQpSolver<NX, NU>::trial_gap(double a) const {
+  double s = 0.0;
+  auto rows = [&](const Boxes& b, int begin, int end) {
+    for (int i = begin; i < end; ++i) {
+      if (std::isfinite(b.lb(i))) {
+        s += (b.tl(i) + a * b.dtl(i)) * (b.ll(i) + a * b.dll(i));
+        if (b.w(i) > 0.0) s += (b.sl(i) + a * b.dsl(i)) * (b.el(i) + a * b.del(i));
+      }
+      if (std::isfinite(b.ub(i))) {
+        s += (b.tu(i) + a * b.dtu(i)) * (b.lu(i) + a * b.dlu(i));
+        if (b.w(i) > 0.0) s += (b.su(i) + a * b.dsu(i)) * (b.eu(i) + a * b.deu(i));
+      }
+    }
+  };
+  rows(bx_, nx_, (n_ + 1) * nx_);
+  rows(bu_, 0, n_ * nu_);
+  return s;
+}
+
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::store_affine_products() {
+  auto rows = [&](Boxes& b, int begin, int end) {
+    for (int i = begin; i < end; ++i) {
+      b.pl(i) = b.dtl(i) * b.dll(i);
+      b.pu(i) = b.dtu(i) * b.dlu(i);
+      b.psl(i) = b.dsl(i) * b.del(i);
+      b.psu(i) = b.dsu(i) * b.deu(i);
+    }
+  };
+  rows(bx_, nx_, (n_ + 1) * nx_);
+  rows(bu_, 0, n_ * nu_);
+}
+
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::take_step(double a) {
+  const int ex = (n_ + 1) * nx_, eu = n_ * nu_;
+  x_.head(ex) += a * dx_.head(ex);
+  u_.head(eu) += a * du_.head(eu);
+  pi_.segment(nx_, n_ * nx_) += a * (pip_.segment(nx_, n_ * nx_) - pi_.segment(nx_, n_ * nx_));
+  if (nt_ > 0) tnu_ += a * (nup_ - tnu_);
+  auto rows = [&](Boxes& b, int begin, int end) {
+    for (int i = begin; i < end; ++i) {
+      const bool soft = b.w(i) > 0.0;
+      if (std::isfinite(b.lb(i))) {
+        b.tl(i) += a * b.dtl(i);
+        b.ll(i) += a * b.dll(i);
+        if (soft) {
+          b.sl(i) += a * b.dsl(i);
+          b.el(i) += a * b.del(i);
+        }
+      }
+      if (std::isfinite(b.ub(i))) {
+        b.tu(i) += a * b.dtu(i);
+        b.lu(i) += a * b.dlu(i);
+        if (soft) {
+          b.su(i) += a * b.dsu(i);
+          b.eu(i) += a * b.deu(i);
+        }
+      }
+    }
+  };
+  rows(bx_, nx_, ex);
+  rows(bu_, 0, eu);
+}
+
+// ---- main loop -----------------------------------------------------------------
+template <int NX, int NU>
+const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  auto elapsed_us = [&] {
+    return std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
+  };
+  summary_ = MpcQpSummary{};
+  if (nx_ == 0) throw InputError("MpcQpSolver", "setup() has not been called");
+  auto finish = [&](SolveStatus s) -> const MpcQpSummary& {
+    summary_.status = s;
+    summary_.objective = objective();
+    summary_.solve_time_us = elapsed_us();
+    has_solution_ = summary_.IsSolutionUsable() || s == SolveStatus::kIterationLimit ||
+                    s == SolveStatus::kTimeLimit;
+    prev_n_ = n_;
+    return summary_;
+  };
+
+  lin_scale_ = 1.0;
+  for (int k = 0; k <= n_; ++k) {
+    lin_scale_ = std::max(lin_scale_, 1.0 + q_[k].template lpNorm<Eigen::Infinity>());
+    if (k < n_) lin_scale_ = std::max(lin_scale_, 1.0 + r_[k].template lpNorm<Eigen::Infinity>());
+  }
+
+  if (options_.presolve_check && presolve_infeasible()) {
+    seg_x(x_, 0) = x0_;
+    has_solution_ = false;
+    summary_.status = SolveStatus::kPrimalInfeasible;
+    summary_.solve_time_us = elapsed_us();
+    return summary_;
+  }
+
+  initialize(warm_shift);
+  const int m = std::max(1, complementarity_count());
+  const double tau = options_.fraction_to_boundary;
+  double rp_hist[64];
+  for (int it = 0;; ++it) {
+    compute_residuals();
+    const double gap = complementarity_sum();
+    summary_.gap = gap;
+    summary_.iterations = it;
+    const double fobj = objective();
+    const bool ok_p = summary_.primal_residual <= options_.tol_primal;
+    const bool ok_d = summary_.dual_residual <= options_.tol_dual;
+    const bool ok_g = gap <= options_.tol_gap * (1.0 + std::abs(fobj));
+    if (ok_p && ok_d && ok_g) return finish(SolveStatus::kSolved);
+    const bool near = summary_.primal_residual <= 1e3 * options_.tol_primal &&
+                      summary_.dual_residual <= 1e3 * options_.tol_dual &&
+                      gap <= 1e3 * options_.tol_gap * (1.0 + std::abs(fobj));
+    // Divergence tests: unbounded primal (dual infeasible) or multipliers that
+    // grow without bound while the primal residual stalls (primal infeasible).
+    const double zmax = std::max(x_.head((n_ + 1) * nx_).template lpNorm<Eigen::Infinity>(),
+                                 u_.head(n_ * nu_).template lpNorm<Eigen::Infinity>());
+    if (!std::isfinite(zmax) || !std::isfinite(gap)) return finish(SolveStatus::kNumericalFailure);
+    if (zmax > options_.divergence_threshold) return finish(SolveStatus::kDualInfeasible);
+    double ymax = pi_.segment(nx_, n_ * nx_).template lpNorm<Eigen::Infinity>();
+    if (nt_ > 0) ymax = std::max(ymax, tnu_.template lpNorm<Eigen::Infinity>());
+    ymax = std::max(ymax, bx_.ll.template lpNorm<Eigen::Infinity>());
+    ymax = std::max(ymax, bx_.lu.template lpNorm<Eigen::Infinity>());
+    ymax = std::max(ymax, bu_.ll.template lpNorm<Eigen::Infinity>());
+    ymax = std::max(ymax, bu_.lu.template lpNorm<Eigen::Infinity>());
+    rp_hist[it % 64] = summary_.primal_residual;
+    if (!ok_p) {
+      if (ymax > options_.divergence_threshold * lin_scale_)
+        return finish(SolveStatus::kPrimalInfeasible);
+      if (it >= 20 && summary_.primal_residual > 0.5 * rp_hist[(it - 10) % 64] &&
+          gap < 1e-6 * (1.0 + std::abs(fobj)) && ymax > 1e4 * lin_scale_)
+        return finish(SolveStatus::kPrimalInfeasible);
+    }
+    if (it >= options_.max_iterations)
+      return finish(near ? SolveStatus::kSolvedInaccurate : SolveStatus::kIterationLimit);
+    if (options_.time_limit_us > 0.0 && elapsed_us() > options_.time_limit_us)
+      return finish(near ? SolveStatus::kSolvedInaccurate : SolveStatus::kTimeLimit);
+
+    // Predictor (affine scaling) step.
+    const double mu = gap / m;
+    barrier_terms(false, 0.0);
+    if (!factorize())
+      return finish(near ? SolveStatus::kSolvedInaccurate : SolveStatus::kNumericalFailure);
+    solve_newton();
+    recover_bound_steps(false, 0.0);
+    const double a_aff = std::min(1.0, max_step());
+    const double mu_aff = trial_gap(a_aff) / m;
+    const double ratio = mu > 0.0 ? mu_aff / mu : 0.0;
+    const double sigma = std::clamp(ratio * ratio * ratio, 0.0, 1.0);
+    // Corrector (Mehrotra) step with the same factorisation.
+    store_affine_products();
+    barrier_terms(true, sigma * mu);
+    solve_newton();
+    recover_bound_steps(true, sigma * mu);
+    const double a_max = max_step();
+    const double alpha = std::min(1.0, tau * a_max);
+    if (!(alpha > 1e-12))
+      return finish(near ? SolveStatus::kSolvedInaccurate : SolveStatus::kNumericalFailure);
+    take_step(alpha);
+  }
+}
+
+template class MpcQpSolver<3, 1>;
+template class MpcQpSolver<9, 3>;
+template class MpcQpSolver<Eigen::Dynamic, Eigen::Dynamic>;
+
+}  // namespace quadgnc::opt

@@ -1,0 +1,712 @@
+// Tests of the Riccati interior-point MPC solver against an independent dense
+// formulation (a plain dense primal-dual interior point written here), the
+// KKT conditions, closed forms and infeasibility certificates.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "quadgnc/error.hpp"
+#include "quadgnc/opt/mpc_qp.hpp"
+#include "support/allocation_counter.hpp"
+
+namespace {
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+using quadgnc::opt::MpcQpDims;
+using quadgnc::opt::MpcQpOptions;
+using quadgnc::opt::MpcQpSolver;
+using quadgnc::opt::MpcQpSolverX;
+using quadgnc::opt::SolveStatus;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Problem data in plain dynamic matrices (time-varying).
+struct Mpc {
+  int N = 0, nx = 0, nu = 0, nt = 0;
+  std::vector<MatrixXd> A, B, Q, R, S;
+  std::vector<VectorXd> c, q, r, xlb, xub, ulb, uub, w;
+  MatrixXd C;
+  VectorXd d, x0;
+};
+
+Mpc random_mpc(int N, int nx, int nu, int nt, unsigned seed, bool bounds, bool soft = false) {
+  std::mt19937 gen(seed);
+  std::normal_distribution<double> nd(0.0, 1.0);
+  std::uniform_real_distribution<double> ud(0.0, 1.0);
+  auto rnd = [&](int r, int c) {
+    MatrixXd m(r, c);
+    for (int i = 0; i < r; ++i)
+      for (int j = 0; j < c; ++j) m(i, j) = nd(gen);
+    return m;
+  };
+  Mpc p;
+  p.N = N;
+  p.nx = nx;
+  p.nu = nu;
+  p.nt = nt;
+  for (int k = 0; k <= N; ++k) {
+    MatrixXd A = MatrixXd::Identity(nx, nx) + 0.2 * rnd(nx, nx);
+    p.A.push_back(A);
+    p.B.push_back(rnd(nx, nu));
+    p.c.push_back(0.1 * rnd(nx, 1));
+    // PSD joint Hessian [Q S'; S R] of rank < nx + nu (singular) on even k.
+    const int rank = (k % 2 == 0) ? std::max(1, (nx + nu) / 2) : nx + nu;
+    MatrixXd L = rnd(nx + nu, rank);
+    MatrixXd H = L * L.transpose() / rank;
+    if (k % 2 == 1) H += 0.1 * MatrixXd::Identity(nx + nu, nx + nu);
+    p.Q.push_back(H.topLeftCorner(nx, nx));
+    p.R.push_back(H.bottomRightCorner(nu, nu) + 0.01 * MatrixXd::Identity(nu, nu));
+    p.S.push_back(H.bottomLeftCorner(nu, nx));
+    p.q.push_back(rnd(nx, 1));
+    p.r.push_back(rnd(nu, 1));
+    VectorXd xl = VectorXd::Constant(nx, -kInf), xu = VectorXd::Constant(nx, kInf);
+    VectorXd ul = VectorXd::Constant(nu, -kInf), uu = VectorXd::Constant(nu, kInf);
+    if (bounds) {
+      for (int i = 0; i < nx; ++i) {
+        if (ud(gen) < 0.6) xl(i) = -0.5 - ud(gen);
+        if (ud(gen) < 0.6) xu(i) = 0.5 + ud(gen);
+      }
+      for (int i = 0; i < nu; ++i) {
+        if (ud(gen) < 0.8) ul(i) = -0.3 - ud(gen);
+        if (ud(gen) < 0.8) uu(i) = 0.3 + ud(gen);
+      }
+    }
+    p.xlb.push_back(xl);
+    p.xub.push_back(xu);
+    p.ulb.push_back(ul);
+    p.uub.push_back(uu);
+    VectorXd w = VectorXd::Zero(nx);
+    if (soft)
+      for (int i = 0; i < nx; ++i) w(i) = (ud(gen) < 0.5) ? 0.5 + ud(gen) : 0.0;
+    p.w.push_back(w);
+  }
+  p.C = rnd(nt, nx);
+  p.x0 = 0.2 * rnd(nx, 1);
+  // Feasible by construction: an input sequence inside the input box is
+  // simulated, the hard state boxes are widened to contain its trajectory and
+  // the terminal target is its end point.
+  VectorXd x = p.x0;
+  for (int k = 0; k < N; ++k) {
+    VectorXd u(nu);
+    for (int i = 0; i < nu; ++i) {
+      const double lo = std::isfinite(p.ulb[k](i)) ? p.ulb[k](i) : -1.0;
+      const double hi = std::isfinite(p.uub[k](i)) ? p.uub[k](i) : 1.0;
+      u(i) = lo + (hi - lo) * ud(gen);
+    }
+    x = p.A[k] * x + p.B[k] * u + p.c[k];
+    for (int i = 0; i < nx; ++i) {
+      if (p.w[k + 1](i) > 0.0) continue;  // soft rows may stay violated
+      p.xlb[k + 1](i) = std::min(p.xlb[k + 1](i), x(i) - 0.05);
+      p.xub[k + 1](i) = std::max(p.xub[k + 1](i), x(i) + 0.05);
+    }
+  }
+  p.d = p.C * x;
+  return p;
+}
+
+template <class Solver>
+void load(const Mpc& p, Solver& s, const MpcQpOptions& opt = {}) {
+  s.setup({.horizon = p.N, .nx = p.nx, .nu = p.nu, .n_terminal = p.nt}, opt);
+  for (int k = 0; k < p.N; ++k) {
+    s.set_dynamics(k, p.A[k], p.B[k], p.c[k]);
+    s.set_input_bounds(k, p.ulb[k], p.uub[k]);
+  }
+  for (int k = 0; k <= p.N; ++k) {
+    s.set_cost(k, p.Q[k], p.R[k], p.S[k], p.q[k], p.r[k]);
+    s.set_state_bounds(k, p.xlb[k], p.xub[k]);
+    s.set_soft_state_weights(k, p.w[k]);
+  }
+  if (p.nt > 0) s.set_terminal_constraint(p.C, p.d);
+  s.set_initial_state(p.x0);
+}
+
+// ---- independent dense reference -------------------------------------------
+// Variables z = [u_0, x_1, u_1, x_2, ..., u_{N-1}, x_N, sl, su] where sl, su
+// are the soft violations of every state row (zero-weight rows fix them to 0
+// through the bound sl, su >= 0 and a large cost is not needed: hard rows
+// simply do not get the slack in their inequality).
+struct DenseQp {
+  MatrixXd H, E, G;
+  VectorXd g, f, h;
+  double constant = 0.0;
+};
+
+int ui(const Mpc& p, int k) { return k * (p.nx + p.nu); }
+int xi(const Mpc& p, int k) { return k * (p.nx + p.nu) - p.nx; }  // k >= 1
+
+DenseQp dense(const Mpc& p) {
+  const int nz = p.N * (p.nx + p.nu);
+  const int ns = p.N * p.nx;  // soft slack per state row and side
+  const int n = nz + 2 * ns;
+  DenseQp d;
+  d.H = MatrixXd::Zero(n, n);
+  d.g = VectorXd::Zero(n);
+  for (int k = 0; k < p.N; ++k) {
+    const int iu = ui(p, k);
+    d.H.block(iu, iu, p.nu, p.nu) += p.R[k];
+    d.g.segment(iu, p.nu) += p.r[k];
+    if (k == 0) {
+      d.g.segment(iu, p.nu) += p.S[0] * p.x0;
+      d.constant += 0.5 * p.x0.dot(p.Q[0] * p.x0) + p.q[0].dot(p.x0);
+    } else {
+      const int ix = xi(p, k);
+      d.H.block(iu, ix, p.nu, p.nx) += p.S[k];
+      d.H.block(ix, iu, p.nx, p.nu) += p.S[k].transpose();
+    }
+  }
+  for (int k = 1; k <= p.N; ++k) {
+    const int ix = xi(p, k);
+    d.H.block(ix, ix, p.nx, p.nx) += p.Q[k];
+    d.g.segment(ix, p.nx) += p.q[k];
+  }
+  // equalities
+  d.E = MatrixXd::Zero(p.N * p.nx + p.nt, n);
+  d.f = VectorXd::Zero(p.N * p.nx + p.nt);
+  for (int k = 0; k < p.N; ++k) {
+    const int row = k * p.nx;
+    d.E.block(row, xi(p, k + 1), p.nx, p.nx) = MatrixXd::Identity(p.nx, p.nx);
+    d.E.block(row, ui(p, k), p.nx, p.nu) = -p.B[k];
+    if (k == 0) {
+      d.f.segment(row, p.nx) = p.A[0] * p.x0 + p.c[0];
+    } else {
+      d.E.block(row, xi(p, k), p.nx, p.nx) = -p.A[k];
+      d.f.segment(row, p.nx) = p.c[k];
+    }
+  }
+  if (p.nt > 0) {
+    d.E.block(p.N * p.nx, xi(p, p.N), p.nt, p.nx) = p.C;
+    d.f.tail(p.nt) = p.d;
+  }
+  // inequalities G z <= h
+  std::vector<std::pair<VectorXd, double>> rows;
+  auto add = [&](int idx, double sign, double bound, int slack) {
+    VectorXd gr = VectorXd::Zero(n);
+    gr(idx) = sign;
+    if (slack >= 0) gr(slack) = -1.0;
+    rows.emplace_back(gr, sign * bound);
+  };
+  for (int k = 0; k < p.N; ++k)
+    for (int i = 0; i < p.nu; ++i) {
+      if (std::isfinite(p.ulb[k](i))) add(ui(p, k) + i, -1.0, p.ulb[k](i), -1);
+      if (std::isfinite(p.uub[k](i))) add(ui(p, k) + i, 1.0, p.uub[k](i), -1);
+    }
+  for (int k = 1; k <= p.N; ++k)
+    for (int i = 0; i < p.nx; ++i) {
+      const int s = (k - 1) * p.nx + i;
+      const bool soft = p.w[k](i) > 0.0;
+      if (std::isfinite(p.xlb[k](i))) add(xi(p, k) + i, -1.0, p.xlb[k](i), soft ? nz + s : -1);
+      if (std::isfinite(p.xub[k](i))) add(xi(p, k) + i, 1.0, p.xub[k](i), soft ? nz + ns + s : -1);
+      // slack variables: >= 0 and cost w (unused slacks fixed at 0 by a
+      // tiny quadratic to keep the dense KKT matrix regular).
+      for (int side = 0; side < 2; ++side) {
+        const int sidx = nz + side * ns + s;
+        const bool used =
+            soft && (side == 0 ? std::isfinite(p.xlb[k](i)) : std::isfinite(p.xub[k](i)));
+        if (used) {
+          d.g(sidx) = p.w[k](i);
+          VectorXd gr = VectorXd::Zero(n);
+          gr(sidx) = -1.0;
+          rows.emplace_back(gr, 0.0);
+        } else {
+          d.H(sidx, sidx) = 1.0;
+        }
+      }
+    }
+  d.G = MatrixXd::Zero(static_cast<int>(rows.size()), n);
+  d.h = VectorXd::Zero(static_cast<int>(rows.size()));
+  for (int i = 0; i < static_cast<int>(rows.size()); ++i) {
+    d.G.row(i) = rows[i].first.transpose();
+    d.h(i) = rows[i].second;
+  }
+  return d;
+}
+
+// Dense primal-dual path following (no structure, full KKT LU); returns the
+// optimal objective (including the constant) and the primal z.
+double dense_solve(const DenseQp& d, VectorXd& z) {
+  const int n = static_cast<int>(d.H.rows()), me = static_cast<int>(d.E.rows());
+  const int mi = static_cast<int>(d.G.rows());
+  z = VectorXd::Zero(n);
+  VectorXd y = VectorXd::Zero(me), s = VectorXd::Ones(mi), l = VectorXd::Ones(mi);
+  for (int it = 0; it < 120; ++it) {
+    const VectorXd rd = d.H * z + d.g + d.E.transpose() * y + d.G.transpose() * l;
+    const VectorXd re = d.E * z - d.f;
+    const VectorXd ri = d.G * z + s - d.h;
+    const double mu = mi > 0 ? s.dot(l) / mi : 0.0;
+    if (rd.lpNorm<Eigen::Infinity>() < 1e-10 && re.lpNorm<Eigen::Infinity>() < 1e-10 &&
+        (mi == 0 || ri.lpNorm<Eigen::Infinity>() < 1e-10) && mu < 1e-12)
+      break;
+    const double sigma = 0.1;
+    // reduce: dl = (l/s) (G dz + ri) + (sigma mu - s l)/s ... (standard)
+    const VectorXd dinv = l.cwiseQuotient(s);
+    MatrixXd K = MatrixXd::Zero(n + me, n + me);
+    K.topLeftCorner(n, n) = d.H + d.G.transpose() * dinv.asDiagonal() * d.G;
+    K.topRightCorner(n, me) = d.E.transpose();
+    K.bottomLeftCorner(me, n) = d.E;
+    K.topLeftCorner(n, n).diagonal().array() += 1e-13;
+    VectorXd rhs(n + me);
+    const VectorXd rc = sigma * mu * VectorXd::Ones(mi) - s.cwiseProduct(l);
+    // s dl + l ds = rc, ds = -G dz - ri  ->  dl = (rc + l (G dz + ri)) / s
+    rhs.head(n) = -rd - d.G.transpose() * (rc + l.cwiseProduct(ri)).cwiseQuotient(s);
+    rhs.tail(me) = -re;
+    const VectorXd sol = K.partialPivLu().solve(rhs);
+    const VectorXd dz = sol.head(n), dy = sol.tail(me);
+    const VectorXd ds = -d.G * dz - ri;
+    const VectorXd dl = (rc - l.cwiseProduct(ds)).cwiseQuotient(s);
+    double a = 1.0;
+    for (int i = 0; i < mi; ++i) {
+      if (ds(i) < 0) a = std::min(a, -0.99 * s(i) / ds(i));
+      if (dl(i) < 0) a = std::min(a, -0.99 * l(i) / dl(i));
+    }
+    z += a * dz;
+    y += a * dy;
+    s += a * ds;
+    l += a * dl;
+  }
+  return 0.5 * z.dot(d.H * z) + d.g.dot(z) + d.constant;
+}
+
+// Objective of the solver's convention evaluated independently from its primal.
+template <class Solver>
+double objective_of(const Mpc& p, const Solver& s) {
+  double f = 0.0;
+  for (int k = 0; k <= p.N; ++k) {
+    const VectorXd x = s.state(k);
+    f += 0.5 * x.dot(p.Q[k] * x) + p.q[k].dot(x);
+    if (k < p.N) {
+      const VectorXd u = s.input(k);
+      f += 0.5 * u.dot(p.R[k] * u) + u.dot(p.S[k] * x) + p.r[k].dot(u);
+    }
+    if (k >= 1)
+      for (int i = 0; i < p.nx; ++i)
+        f += p.w[k](i) * (std::max(0.0, p.xlb[k](i) - x(i)) + std::max(0.0, x(i) - p.xub[k](i)));
+  }
+  return f;
+}
+
+// KKT residuals at the returned point: stationarity (with costates and box
+// multipliers), primal feasibility, dual feasibility and complementarity.
+template <class Solver>
+void expect_kkt(const Mpc& p, const Solver& s, double tol) {
+  double stat = 0.0, prim = 0.0, comp = 0.0, dual = 0.0;
+  EXPECT_LE((VectorXd(s.state(0)) - p.x0).lpNorm<Eigen::Infinity>(), 1e-14);
+  for (int k = 0; k < p.N; ++k) {
+    const VectorXd x = s.state(k), u = s.input(k), xn = s.state(k + 1);
+    prim = std::max(prim, (p.A[k] * x + p.B[k] * u + p.c[k] - xn).lpNorm<Eigen::Infinity>());
+    const VectorXd ll = s.input_lower_multiplier(k), lu = s.input_upper_multiplier(k);
+    const VectorXd gu = p.R[k] * u + p.S[k] * x + p.r[k] +
+                        p.B[k].transpose() * VectorXd(s.costate(k + 1)) - ll + lu;
+    stat = std::max(stat, gu.lpNorm<Eigen::Infinity>());
+    for (int i = 0; i < p.nu; ++i) {
+      dual = std::min({dual, ll(i), lu(i)});
+      if (std::isfinite(p.ulb[k](i))) {
+        prim = std::max(prim, p.ulb[k](i) - u(i));
+        comp = std::max(comp, ll(i) * std::abs(u(i) - p.ulb[k](i)));
+      } else {
+        EXPECT_EQ(ll(i), 0.0);
+      }
+      if (std::isfinite(p.uub[k](i))) {
+        prim = std::max(prim, u(i) - p.uub[k](i));
+        comp = std::max(comp, lu(i) * std::abs(p.uub[k](i) - u(i)));
+      } else {
+        EXPECT_EQ(lu(i), 0.0);
+      }
+    }
+  }
+  for (int k = 1; k <= p.N; ++k) {
+    const VectorXd x = s.state(k);
+    const VectorXd ll = s.state_lower_multiplier(k), lu = s.state_upper_multiplier(k);
+    VectorXd gx = p.Q[k] * x + p.q[k] - VectorXd(s.costate(k)) - ll + lu;
+    if (k < p.N) {
+      gx += p.S[k].transpose() * VectorXd(s.input(k)) +
+            p.A[k].transpose() * VectorXd(s.costate(k + 1));
+    } else if (p.nt > 0) {
+      gx += p.C.transpose() * VectorXd(s.terminal_multiplier());
+    }
+    stat = std::max(stat, gx.lpNorm<Eigen::Infinity>());
+    for (int i = 0; i < p.nx; ++i) {
+      dual = std::min({dual, ll(i), lu(i)});
+      const bool soft = p.w[k](i) > 0.0;
+      if (soft) {
+        // exact penalty: multiplier in [0, w]; equals w when violated.
+        dual = std::min({dual, p.w[k](i) - ll(i), p.w[k](i) - lu(i)});
+      }
+      if (std::isfinite(p.xlb[k](i))) {
+        const double slack = x(i) - p.xlb[k](i);
+        if (!soft) prim = std::max(prim, -slack);
+        if (slack >= 0.0)
+          comp = std::max(comp, ll(i) * slack);
+        else
+          comp = std::max(comp, (p.w[k](i) - ll(i)) * -slack);
+      }
+      if (std::isfinite(p.xub[k](i))) {
+        const double slack = p.xub[k](i) - x(i);
+        if (!soft) prim = std::max(prim, -slack);
+        if (slack >= 0.0)
+          comp = std::max(comp, lu(i) * slack);
+        else
+          comp = std::max(comp, (p.w[k](i) - lu(i)) * -slack);
+      }
+    }
+  }
+  if (p.nt > 0)
+    prim = std::max(prim, (p.C * VectorXd(s.state(p.N)) - p.d).lpNorm<Eigen::Infinity>());
+  EXPECT_LE(stat, tol) << "stationarity";
+  EXPECT_LE(prim, 1e-9) << "primal feasibility";
+  EXPECT_GE(dual, -1e-12) << "dual feasibility";
+  EXPECT_LE(comp, tol) << "complementarity";
+}
+
+struct Size {
+  int N, nx, nu, nt;
+};
+
+class RandomMpc : public ::testing::TestWithParam<Size> {};
+
+TEST_P(RandomMpc, MatchesDenseReferenceAndSatisfiesKkt) {
+  const Size sz = GetParam();
+  for (unsigned seed = 1; seed <= 4; ++seed) {
+    const bool soft = seed % 2 == 0;
+    Mpc p = random_mpc(sz.N, sz.nx, sz.nu, sz.nt, seed * 7919u + sz.N, true, soft);
+    MpcQpSolverX s;
+    MpcQpOptions opt;
+    opt.presolve_check = false;  // random problems: feasibility by construction below
+    load(p, s, opt);
+    const auto& sum = s.solve();
+    VectorXd z;
+    const DenseQp d = dense(p);
+    const double fref = dense_solve(d, z);
+    // The reference must itself be feasible for the comparison to mean something.
+    const double feas = std::max((d.E * z - d.f).lpNorm<Eigen::Infinity>(),
+                                 d.G.rows() ? (d.G * z - d.h).maxCoeff() : 0.0);
+    ASSERT_LE(feas, 1e-7) << "reference failed, seed " << seed;
+    ASSERT_EQ(sum.status, SolveStatus::kSolved) << "seed " << seed << ": " << sum.BriefReport();
+    EXPECT_LE(sum.iterations, 30);
+    EXPECT_NEAR(sum.objective, fref, 1e-7 * (1.0 + std::abs(fref))) << "seed " << seed;
+    EXPECT_NEAR(objective_of(p, s), sum.objective, 1e-9 * (1.0 + std::abs(fref)));
+    expect_kkt(p, s, 1e-7);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Sizes, RandomMpc,
+                         ::testing::Values(Size{1, 2, 1, 0}, Size{5, 3, 1, 0}, Size{8, 4, 2, 2},
+                                           Size{12, 3, 2, 3}, Size{20, 6, 3, 0},
+                                           Size{15, 5, 2, 5}));
+
+TEST(MpcQp, EqualityOnlyMatchesClosedFormKkt) {
+  // No bounds: the optimum solves one linear KKT system exactly.
+  Mpc p = random_mpc(10, 4, 2, 2, 42, false);
+  for (auto& Q : p.Q) Q += MatrixXd::Identity(4, 4);
+  MpcQpSolverX s;
+  load(p, s);
+  const auto& sum = s.solve();
+  ASSERT_EQ(sum.status, SolveStatus::kSolved) << sum.BriefReport();
+  const DenseQp d = dense(p);
+  const int n = static_cast<int>(d.H.rows()), me = static_cast<int>(d.E.rows());
+  MatrixXd K = MatrixXd::Zero(n + me, n + me);
+  K << d.H, d.E.transpose(), d.E, MatrixXd::Zero(me, me);
+  VectorXd rhs(n + me);
+  rhs << -d.g, d.f;
+  const VectorXd sol = K.fullPivLu().solve(rhs);
+  for (int k = 0; k < p.N; ++k) {
+    EXPECT_LE((VectorXd(s.input(k)) - sol.segment(ui(p, k), p.nu)).lpNorm<Eigen::Infinity>(), 1e-8);
+    EXPECT_LE(
+        (VectorXd(s.state(k + 1)) - sol.segment(xi(p, k + 1), p.nx)).lpNorm<Eigen::Infinity>(),
+        1e-8);
+  }
+  // Costates are the dynamics multipliers of the dense KKT (same sign convention:
+  // our pi multiplies (A x + B u + c - x+), the dense y multiplies (x+ - A x - B u - c)).
+  for (int k = 1; k <= p.N; ++k)
+    EXPECT_LE(
+        (VectorXd(s.costate(k)) + sol.segment(n + (k - 1) * p.nx, p.nx)).lpNorm<Eigen::Infinity>(),
+        1e-7);
+  EXPECT_LE(sum.iterations, 2);  // a pure LQ problem is one Newton step
+}
+
+TEST(MpcQp, DoubleIntegratorMinimumEnergyClosedForm) {
+  // x = [p, v], u = a, Ts = 1, min sum 1/2 u^2 s.t. x_N = (1, 0) from rest:
+  // the minimum-energy input is linear in k; compare to the Gramian formula.
+  const int N = 10;
+  MpcQpSolver<Eigen::Dynamic, Eigen::Dynamic> s;
+  s.setup({.horizon = N, .nx = 2, .nu = 1, .n_terminal = 2});
+  MatrixXd A(2, 2), B(2, 1);
+  A << 1, 1, 0, 1;
+  B << 0.5, 1;
+  s.set_dynamics_all(A, B, VectorXd::Zero(2));
+  s.set_cost_all(MatrixXd::Zero(2, 2), MatrixXd::Identity(1, 1), MatrixXd::Zero(1, 2),
+                 VectorXd::Zero(2), VectorXd::Zero(1));
+  s.set_terminal_constraint(MatrixXd::Identity(2, 2), (VectorXd(2) << 1, 0).finished());
+  s.set_initial_state(VectorXd::Zero(2));
+  ASSERT_EQ(s.solve().status, SolveStatus::kSolved);
+  MatrixXd Wc = MatrixXd::Zero(2, 2);
+  std::vector<MatrixXd> Phi(N);
+  for (int k = 0; k < N; ++k) {
+    MatrixXd Ak = MatrixXd::Identity(2, 2);
+    for (int j = k + 1; j < N; ++j) Ak = A * Ak;
+    Phi[k] = Ak * B;
+    Wc += Phi[k] * Phi[k].transpose();
+  }
+  const VectorXd eta = Wc.ldlt().solve((VectorXd(2) << 1, 0).finished());
+  double energy = 0.0;
+  for (int k = 0; k < N; ++k) {
+    const double uk = (Phi[k].transpose() * eta)(0);
+    EXPECT_NEAR(s.input(k)(0), uk, 1e-10);
+    energy += 0.5 * uk * uk;
+  }
+  EXPECT_NEAR(s.summary().objective, energy, 1e-10);
+}
+
+TEST(MpcQp, SingularHessianWithTerminalEquality) {
+  // Zero cost on everything but a rank-one state term: the Hessian is singular;
+  // bounds and the terminal equality make the problem well posed.
+  Mpc p = random_mpc(15, 3, 1, 3, 5, false);
+  for (int k = 0; k <= p.N; ++k) {
+    p.Q[k] = MatrixXd::Zero(3, 3);
+    p.Q[k](0, 0) = 1.0;
+    p.R[k].setZero();
+    p.S[k].setZero();
+    p.q[k].setZero();
+    p.r[k].setZero();
+    p.ulb[k] = VectorXd::Constant(1, -2.0);
+    p.uub[k] = VectorXd::Constant(1, 2.0);
+    p.A[k] << 1, 0.1, 0.005, 0, 1, 0.1, 0, 0, 1;
+    p.B[k] << 0.005, 0.1, 1;
+    p.B[k] *= 0.1;
+    p.c[k].setZero();
+  }
+  p.C = MatrixXd::Identity(3, 3);
+  p.d << 0.05, 0.0, 0.0;
+  p.x0.setZero();
+  MpcQpSolverX s;
+  load(p, s);
+  const auto& sum = s.solve();
+  ASSERT_EQ(sum.status, SolveStatus::kSolved) << sum.BriefReport();
+  VectorXd z;
+  const double fref = dense_solve(dense(p), z);
+  EXPECT_NEAR(sum.objective, fref, 1e-7 * (1 + std::abs(fref)));
+  expect_kkt(p, s, 1e-7);
+}
+
+TEST(MpcQp, ContradictoryBoundsArePrimalInfeasibleBeforeIterating) {
+  Mpc p = random_mpc(10, 3, 1, 0, 3, true);
+  p.x0 = VectorXd::Constant(3, 0.0);
+  // x_1 = A x0 + B u0 + c with |u0| <= 0.1 cannot reach x_1(0) >= 100.
+  p.ulb[0] = VectorXd::Constant(1, -0.1);
+  p.uub[0] = VectorXd::Constant(1, 0.1);
+  p.xlb[1](0) = 100.0;
+  p.xub[1](0) = 101.0;
+  MpcQpSolverX s;
+  load(p, s);
+  const auto& sum = s.solve();
+  EXPECT_EQ(sum.status, SolveStatus::kPrimalInfeasible);
+  EXPECT_EQ(sum.iterations, 0);
+  EXPECT_FALSE(sum.IsSolutionUsable());
+}
+
+Mpc unreachable_terminal() {
+  // Triple integrator, |u| <= 1, N = 10: the target p = 100 is out of reach.
+  Mpc p = random_mpc(10, 3, 1, 1, 11, false);
+  for (int k = 0; k <= p.N; ++k) {
+    p.A[k] << 1, 0.1, 0.005, 0, 1, 0.1, 0, 0, 1;
+    p.B[k] << 0.005, 0.1, 1;
+    p.c[k].setZero();
+    p.ulb[k] = VectorXd::Constant(1, -1.0);
+    p.uub[k] = VectorXd::Constant(1, 1.0);
+  }
+  // C couples the states so that the interval presolve is not the only test.
+  p.C = (MatrixXd(1, 3) << 1.0, 0.3, -0.2).finished();
+  p.d = VectorXd::Constant(1, 100.0);
+  p.x0.setZero();
+  return p;
+}
+
+TEST(MpcQp, UnreachableTerminalStateIsPrimalInfeasible) {
+  const Mpc p = unreachable_terminal();
+  {
+    MpcQpSolverX s;
+    load(p, s);
+    EXPECT_EQ(s.solve().status, SolveStatus::kPrimalInfeasible);  // presolve
+  }
+  MpcQpSolverX s;
+  MpcQpOptions opt;
+  opt.presolve_check = false;  // detection during the iterations
+  load(p, s, opt);
+  const auto& sum = s.solve();
+  EXPECT_EQ(sum.status, SolveStatus::kPrimalInfeasible) << sum.BriefReport();
+  EXPECT_LT(sum.iterations, opt.max_iterations);
+}
+
+TEST(MpcQp, UnboundedIsDualInfeasible) {
+  Mpc p = random_mpc(5, 2, 1, 0, 9, false);
+  for (int k = 0; k <= p.N; ++k) {
+    p.Q[k].setZero();
+    p.R[k].setZero();
+    p.S[k].setZero();
+  }
+  MpcQpSolverX s;
+  MpcQpOptions opt;
+  opt.regularization = 0.0;
+  load(p, s, opt);
+  const auto status = s.solve().status;
+  EXPECT_TRUE(status == SolveStatus::kDualInfeasible || status == SolveStatus::kNumericalFailure)
+      << quadgnc::opt::ToString(status);
+  EXPECT_FALSE(s.summary().IsSolutionUsable());
+}
+
+TEST(MpcQp, WarmStartGivesTheColdSolution) {
+  Mpc p = random_mpc(20, 4, 2, 2, 77, true);
+  MpcQpSolverX s;
+  MpcQpOptions opt;
+  opt.presolve_check = false;
+  load(p, s, opt);
+  ASSERT_EQ(s.solve().status, SolveStatus::kSolved);
+  std::vector<VectorXd> u_cold;
+  for (int k = 0; k < p.N; ++k) u_cold.push_back(s.input(k));
+  const double f_cold = s.summary().objective;
+  // Re-solve warm (shift 0) and after a small change of x0 compare with cold.
+  const auto& w = s.solve(0);
+  ASSERT_EQ(w.status, SolveStatus::kSolved);
+  EXPECT_TRUE(w.warm_started);
+  EXPECT_NEAR(w.objective, f_cold, 1e-8 * (1 + std::abs(f_cold)));
+  for (int k = 0; k < p.N; ++k)
+    EXPECT_LE((VectorXd(s.input(k)) - u_cold[k]).lpNorm<Eigen::Infinity>(), 1e-6);
+  VectorXd x0 = p.x0 * 0.9;
+  s.set_initial_state(x0);
+  ASSERT_EQ(s.solve(1).status, SolveStatus::kSolved);
+  const double f_warm = s.summary().objective;
+  std::vector<VectorXd> u_warm;
+  for (int k = 0; k < p.N; ++k) u_warm.push_back(s.input(k));
+  ASSERT_EQ(s.solve().status, SolveStatus::kSolved);
+  EXPECT_NEAR(s.summary().objective, f_warm, 1e-8 * (1 + std::abs(f_warm)));
+  for (int k = 0; k < p.N; ++k)
+    EXPECT_LE((VectorXd(s.input(k)) - u_warm[k]).lpNorm<Eigen::Infinity>(), 1e-6);
+}
+
+TEST(MpcQp, ShrinkingHorizonSolvesTheShorterProblem) {
+  // A workspace set up for N = 12 solving its first 8 stages equals a
+  // workspace set up for N = 8 (the terminal row moves to stage 8).
+  const Mpc q = random_mpc(8, 3, 1, 1, 21, true);
+  Mpc p = random_mpc(12, 3, 1, 1, 22, true);
+  for (int k = 0; k <= 8; ++k) {
+    p.A[k] = q.A[k], p.B[k] = q.B[k], p.c[k] = q.c[k], p.Q[k] = q.Q[k], p.R[k] = q.R[k];
+    p.S[k] = q.S[k], p.q[k] = q.q[k], p.r[k] = q.r[k], p.xlb[k] = q.xlb[k], p.xub[k] = q.xub[k];
+    p.ulb[k] = q.ulb[k], p.uub[k] = q.uub[k], p.w[k] = q.w[k];
+  }
+  p.C = q.C, p.d = q.d, p.x0 = q.x0;
+  MpcQpOptions opt;
+  opt.presolve_check = false;
+  MpcQpSolverX big;
+  load(p, big, opt);
+  big.set_horizon(8);
+  const auto& sb = big.solve();
+  MpcQpSolverX small;
+  load(q, small, opt);
+  const auto& ss = small.solve();
+  ASSERT_EQ(ss.status, SolveStatus::kSolved);
+  ASSERT_EQ(sb.status, SolveStatus::kSolved);
+  EXPECT_NEAR(sb.objective, ss.objective, 1e-8 * (1 + std::abs(ss.objective)));
+  EXPECT_EQ(big.num_variables(), small.num_variables());
+  EXPECT_EQ(big.num_constraints(), small.num_constraints());
+  for (int k = 0; k < 8; ++k)
+    EXPECT_LE((VectorXd(big.input(k)) - VectorXd(small.input(k))).lpNorm<Eigen::Infinity>(), 1e-6);
+}
+
+template <int NX, int NU>
+void zero_allocations(int nx, int nu, int nt) {
+  Mpc p = random_mpc(15, nx, nu, nt, 99, true, true);
+  MpcQpSolver<NX, NU> s;
+  MpcQpOptions opt;
+  opt.presolve_check = true;
+  load(p, s, opt);
+  s.solve();  // first solve outside the scope (nothing lazy should remain)
+  using Vx = typename MpcQpSolver<NX, NU>::StateVec;
+  const Vx x0 = p.x0 * 0.5;
+  quadgnc::test::AllocationScope scope;
+  s.set_initial_state(x0);
+  s.set_linear_cost(3, Vx(p.q[3]), typename MpcQpSolver<NX, NU>::InputVec(p.r[3]));
+  s.solve();
+  s.solve(1);
+  s.set_horizon(10);
+  s.solve(1);
+  EXPECT_EQ(scope.count(), 0u);
+}
+
+TEST(MpcQp, SolveAllocatesNothing) {
+  zero_allocations<3, 1>(3, 1, 3);
+  zero_allocations<9, 3>(9, 3, 9);
+  zero_allocations<Eigen::Dynamic, Eigen::Dynamic>(4, 2, 0);
+}
+
+TEST(MpcQp, ZeroAllocationsDynamicWithTerminal) {
+  Mpc p = random_mpc(10, 5, 2, 3, 5, true);
+  MpcQpSolverX s;
+  load(p, s);
+  s.solve();
+  quadgnc::test::AllocationScope scope;
+  s.solve();
+  s.solve(1);
+  EXPECT_EQ(scope.count(), 0u);
+}
+
+TEST(MpcQp, IterationAndTimeLimitsAreHonoured) {
+  Mpc p = random_mpc(30, 6, 3, 0, 4, true);
+  MpcQpSolverX s;
+  MpcQpOptions opt;
+  opt.presolve_check = false;
+  opt.max_iterations = 2;
+  load(p, s, opt);
+  const auto& a = s.solve();
+  EXPECT_EQ(a.iterations, 2);
+  EXPECT_EQ(a.status, SolveStatus::kIterationLimit);
+  opt.max_iterations = 50;
+  opt.time_limit_us = 1.0;
+  s.set_options(opt);
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto& b = s.solve();
+  const double us =
+      std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_TRUE(b.status == SolveStatus::kTimeLimit || b.status == SolveStatus::kSolvedInaccurate);
+  EXPECT_LE(b.iterations, 2);
+  EXPECT_LT(us, 5000.0);
+}
+
+TEST(MpcQp, InvalidInputThrowsInputErrorNamingTheField) {
+  MpcQpSolverX s;
+  s.setup({.horizon = 3, .nx = 2, .nu = 1, .n_terminal = 0});
+  try {
+    s.set_state_bounds(1, VectorXd::Constant(2, 1.0), VectorXd::Constant(2, 0.0));
+    FAIL();
+  } catch (const quadgnc::InputError& e) {
+    EXPECT_EQ(e.field(), "state_bounds[1]");
+  }
+  EXPECT_THROW(s.set_initial_state(VectorXd::Constant(2, std::nan(""))), quadgnc::InputError);
+  EXPECT_THROW(s.set_dynamics(0, MatrixXd::Identity(3, 3), MatrixXd::Zero(3, 1), VectorXd::Zero(3)),
+               quadgnc::InputError);
+  EXPECT_THROW(s.set_horizon(4), quadgnc::InputError);
+  EXPECT_THROW(s.set_input_bounds(3, VectorXd::Zero(1), VectorXd::Zero(1)), quadgnc::InputError);
+  MpcQpOptions opt;
+  opt.fraction_to_boundary = 1.5;
+  EXPECT_NE(opt.validate().find("fraction_to_boundary"), std::string::npos);
+  try {
+    opt.check();
+    FAIL();
+  } catch (const quadgnc::InputError& e) {
+    EXPECT_EQ(e.field(), "MpcQpOptions.fraction_to_boundary");
+  }
+  EXPECT_TRUE(MpcQpOptions{}.validate().empty());
+  EXPECT_THROW((MpcQpSolver<3, 1>{}.setup({.horizon = 3, .nx = 2, .nu = 1})), quadgnc::InputError);
+}
+
+TEST(MpcQp, StatusNamesAndReport) {
+  EXPECT_STREQ(quadgnc::opt::ToString(SolveStatus::kSolved), "solved");
+  EXPECT_STREQ(quadgnc::opt::ToString(SolveStatus::kPrimalInfeasible), "primal_infeasible");
+  EXPECT_STREQ(quadgnc::opt::ToString(SolveStatus::kNotRun), "not_run");
+  quadgnc::opt::MpcQpSummary s;
+  EXPECT_NE(s.BriefReport().find("not_run"), std::string::npos);
+}
+
+}  // namespace
