@@ -32,6 +32,9 @@ AttitudeCommand AttitudeController::update(const Eigen::Quaterniond& q_des_in,
                                            const Eigen::Quaterniond& q_in,
                                            const Eigen::Vector3d& w) const noexcept {
   AttitudeCommand out;
+  if (!q_des_in.coeffs().allFinite() || !q_in.coeffs().allFinite() || !w_des.allFinite() ||
+      !w_dot_des.allFinite() || !w.allFinite())
+    return out;
   const Eigen::Quaterniond q_des = q_des_in.normalized();
   const Eigen::Quaterniond q = q_in.normalized();
   const Eigen::Quaterniond qe = q_des.conjugate() * q;  // desired body -> actual body

@@ -458,3 +458,11 @@ TEST(CascadeController, FliesTenMetresOnRigidBodyWithMotorLag) {
   EXPECT_LT(max_tilt, 15.0 * M_PI / 180.0);
   RecordProperty("max_tracking_error_m", std::to_string(max_err));
 }
+
+TEST(AttitudeController, NonFiniteInputGivesZeroTorque) {
+  const qc::AttitudeController ctl;
+  const qc::AttitudeCommand c =
+      ctl.update(Quaterniond::Identity(), Vector3d(NAN, 0, 0), Vector3d::Zero(),
+                 Quaterniond::Identity(), Vector3d::Zero());
+  EXPECT_EQ(c.torque_body_Nm, Vector3d::Zero());
+}

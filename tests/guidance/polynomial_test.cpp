@@ -7,6 +7,7 @@
 #include <functional>
 
 #include "quadgnc/error.hpp"
+#include "support/allocation_counter.hpp"
 
 namespace qg = quadgnc::guidance;
 using Eigen::Vector3d;
@@ -378,4 +379,13 @@ TEST(PolynomialEnvelope, DetectsUndershootBelowGround) {
   EXPECT_LT(e.min_z_m, 0.0);
   EXPECT_FALSE(e.z_min.ok);
   EXPECT_NEAR(e.z_min.excess, -e.min_z_m, 1e-12);
+}
+
+TEST(PolynomialGuidance, SamplingIsAllocationFree) {
+  const qg::PolynomialPlan plan = qg::plan_polynomial(thesis_problem(), {});
+  quadgnc::test::AllocationScope scope;
+  double sum = 0.0;
+  for (int k = 0; k < 2000; ++k) sum += plan.sample(0.01 * k).position_m.sum();
+  EXPECT_EQ(scope.count(), 0u);
+  EXPECT_GT(sum, 0.0);
 }

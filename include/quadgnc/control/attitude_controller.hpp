@@ -29,6 +29,16 @@
 // 2% settling ~0.51 s. Yaw has ~8x less torque authority (b = 0.016 m vs
 // r = 0.25 m) and needs no bandwidth: wn = 4 rad/s, zeta = 1 (settling ~1.5 s).
 // Resulting gains: Kq = diag(3.44, 3.70, 0.856) N m, Kw = diag(0.310, 0.333, 0.214) N m s.
+// Measured (tests/control/controller_test.cpp, nonlinear rigid body, RK4):
+// 0.2 rad roll/pitch step 0.14% overshoot, 0.469 s settling (0.511 s with the
+// 0.03 s lag), yaw 1.459 s.
+//
+// A non-finite input gives a zero torque (and no exception).
+//
+// Usage (1 kHz):
+//   AttitudeController att({.inertia_kgm2 = vp.inertia_kgm2});
+//   AttitudeCommand a = att.update(c.q_local_body_des, c.w_body_des, c.w_dot_body_des,
+//                                  q_local_body, w_body);   // a.torque_body_Nm
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <limits>

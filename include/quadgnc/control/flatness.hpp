@@ -46,6 +46,12 @@
 //                 - 2 psi_dot (w_z b2 - w_y b3).c1 - psi_ddot (b1.c1)] / (b2.n).
 //
 // FEED-FORWARD TORQUE (Euler, eq. 5.14): tau = I w_dot + w x I w (body).
+//
+// Usage:
+//   FlatnessParams fp{.mass_kg = 1.49};
+//   FlatReference r{.acceleration_mps2 = a, .jerk_mps3 = j, .snap_mps4 = s, .yaw_rad = psi};
+//   FlatState st;
+//   if (flat_state(fp, r, st) == FlatnessStatus::Ok) { st.thrust_N; st.q_local_body; st.w_body; }
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 

@@ -34,8 +34,16 @@
 // Feed-forward rates and angular accelerations come from the REFERENCE jerk
 // and snap through flatness at the clamped acceleration (feedback terms are
 // not differentiated).
+//
+// Usage (1 kHz):
+//   PositionControllerParams pp;  pp.vehicle.mass_kg = vp.mass_kg;  ...
+//   PositionController pos(pp);
+//   PositionCommand c = pos.update(ref, p_local, v_local, q_local_body, 1e-3);
+//   // c.q_local_body_des, c.w_body_des, c.w_dot_body_des -> AttitudeController
+//   // c.thrust_N -> allocation
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <numbers>
 
 #include "quadgnc/control/flatness.hpp"
 
@@ -65,7 +73,7 @@ struct PositionGains {
 struct PositionControllerParams {
   FlatnessParams vehicle;  ///< mass, gravity, inertia (fill from VehicleParams)
   PositionGains gains;
-  double tilt_max_rad = 35.0 * M_PI / 180.0;
+  double tilt_max_rad = 35.0 * std::numbers::pi / 180.0;
   double thrust_min_N = 2.0;   ///< Borea: 4 x 0.1 N rotor minimum, with margin
   double thrust_max_N = 32.0;  ///< Borea: 4 x 9 N, ~10% left for torques
   bool project_thrust_on_attitude = true;

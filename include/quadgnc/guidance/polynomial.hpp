@@ -47,6 +47,14 @@
 // acceleration, tilt and thrust along the profile and every bound it breaks.
 //
 // Frames: all vectors in the local frame (x north, y west, z up), SI units.
+//
+// Usage:
+//   PolynomialProblem pb;  pb.target_position_m = {10, 10, 10};
+//   PolynomialPlan plan = plan_polynomial(pb, {.t_min_s = 1, .t_max_s = 10});
+//   plan.axis(0).t_f_s, plan.axis(0).coefficients, plan.axis(0).cost;   // 10, C*, J_E
+//   PolynomialSample s = plan.sample(t);          // p, v, a, jerk, snap at t (no allocation)
+//   PolynomialBounds b;  b.mass_kg = 1.49;  b.tilt_max_rad = 0.6;  ...
+//   PolynomialEnvelope e = check_envelope(plan, b);  // e.peak_tilt_deg, e.within_bounds
 #include <Eigen/Core>
 #include <array>
 #include <limits>
