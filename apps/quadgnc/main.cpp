@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   quadgnc::cli::add_run_command(app);
   quadgnc::cli::add_plan_command(app);
   quadgnc::cli::add_simulate_command(app);
+  quadgnc::cli::add_bench_command(app);
 
   try {
     app.parse(argc, argv);

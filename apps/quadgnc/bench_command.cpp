@@ -1,0 +1,63 @@
+// `quadgnc bench [--json] [--problem NAME]... [--repeats N]`: timing suite of
+// the MPC solver over the standard problems (guidance/bench_suite.hpp).
+#include <fmt/format.h>
+
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "commands.hpp"
+#include "quadgnc/guidance/bench_suite.hpp"
+
+namespace quadgnc::cli {
+
+void add_bench_command(CLI::App& app) {
+  struct Args {
+    bool json = false;
+    int repeats = 200;
+    std::vector<std::string> problems;
+  };
+  auto args = std::make_shared<Args>();
+  auto* cmd = app.add_subcommand("bench", "Time the MPC solver on the standard guidance problems");
+  cmd->add_flag("--json", args->json, "Print {\"problems\": [...]} as JSON");
+  cmd->add_option("--repeats", args->repeats, "Cold solves per problem")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--problem", args->problems, "Run only these problems (repeatable)");
+  cmd->callback([args] {
+    guidance::BenchOptions options;
+    options.cold_repeats = args->repeats;
+    options.problems = args->problems;
+    const auto results = guidance::run_bench_suite(options);
+    if (args->json) {
+      nlohmann::json problems = nlohmann::json::array();
+      for (const auto& r : results) {
+        problems.push_back({{"name", r.name},
+                            {"horizon", r.horizon},
+                            {"variables", r.variables},
+                            {"constraints", r.constraints},
+                            {"status", r.status},
+                            {"objective", r.objective},
+                            {"iterations", r.iterations},
+                            {"median_us", r.median_us},
+                            {"p99_us", r.p99_us},
+                            {"cold_median_us", r.cold_median_us},
+                            {"warm_median_us", r.warm_median_us}});
+      }
+      std::cout << nlohmann::json{{"problems", problems}}.dump(2) << "\n";
+      return;
+    }
+    std::cout << fmt::format(
+        "{:<26} {:>4} {:>5} {:>5} {:>10} {:>13} {:>4} {:>9} {:>9} {:>9} {:>9}\n", "problem", "N",
+        "vars", "cons", "status", "objective", "it", "median_us", "p99_us", "cold_us", "warm_us");
+    for (const auto& r : results) {
+      std::cout << fmt::format(
+          "{:<26} {:>4} {:>5} {:>5} {:>10} {:>13.6e} {:>4} {:>9.1f} {:>9.1f} {:>9.1f} {:>9.1f}\n",
+          r.name, r.horizon, r.variables, r.constraints, r.status, r.objective, r.iterations,
+          r.median_us, r.p99_us, r.cold_median_us, r.warm_median_us);
+    }
+  });
+}
+
+}  // namespace quadgnc::cli

@@ -1,0 +1,50 @@
+#pragma once
+// Timing suite of the MPC solver over the standard problems
+// (standard_problems.hpp); the data behind `quadgnc bench [--json]`.
+//
+// Per problem:
+//   objective, status, iterations  of the first (cold) solve; objective is J
+//                                  exactly as on the formulation page
+//   median_us, p99_us              over `cold_repeats` cold solves of the
+//                                  initial problem (load + solve, one core)
+//   cold_median_us                 median over the receding-horizon run, every
+//                                  solve cold
+//   warm_median_us                 median over the same run, every solve after
+//                                  the first warm-started from the shifted
+//                                  previous solution
+// Times are std::chrono::steady_clock wall times of MpcGuidanceSolver::solve.
+#include <string>
+#include <vector>
+
+#include "quadgnc/opt/mpc_qp.hpp"
+
+namespace quadgnc::guidance {
+
+struct BenchOptions {
+  int cold_repeats = 200;             ///< cold solves of the initial problem (>= 1)
+  std::vector<std::string> problems;  ///< empty = all standard problems
+  opt::MpcQpOptions solver;           ///< solver options of every solve
+};
+
+struct BenchResult {
+  std::string name;
+  int horizon = 0;
+  int variables = 0;
+  int constraints = 0;
+  std::string status;  ///< opt::ToString of the first solve
+  double objective = 0.0;
+  int iterations = 0;
+  double median_us = 0.0;
+  double p99_us = 0.0;
+  double cold_median_us = 0.0;
+  double warm_median_us = 0.0;
+  int run_solves = 0;    ///< solves in the receding-horizon run
+  int run_failures = 0;  ///< run solves whose status was not solved
+  double warm_mean_iterations = 0.0;
+  double cold_mean_iterations = 0.0;
+};
+
+/// Runs the suite (single thread). Throws InputError for an unknown problem.
+[[nodiscard]] std::vector<BenchResult> run_bench_suite(const BenchOptions& options = {});
+
+}  // namespace quadgnc::guidance

@@ -1,0 +1,88 @@
+#include "quadgnc/guidance/bench_suite.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "quadgnc/error.hpp"
+#include "quadgnc/guidance/mpc_formulation.hpp"
+#include "quadgnc/guidance/standard_problems.hpp"
+
+namespace quadgnc::guidance {
+
+namespace {
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const auto idx = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size())) - 1);
+  return v[std::min(idx, v.size() - 1)];
+}
+
+double timed_solve(MpcGuidanceSolver& s, const MpcFormulation& f, bool warm) {
+  const auto t0 = std::chrono::steady_clock::now();
+  s.solve(f, warm);
+  return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Receding-horizon run; returns solve times, counts failures and iterations.
+std::vector<double> run(const StandardProblem& sp, const opt::MpcQpOptions& o, bool warm,
+                        int& solves, int& failures, double& mean_it) {
+  MpcFormulation f = sp.initial();
+  MpcGuidanceSolver s;
+  s.setup(f, o);
+  std::vector<double> times;
+  times.reserve(sp.run_length());
+  solves = failures = 0;
+  double it = 0.0;
+  for (int i = 0; i < sp.run_length(); ++i) {
+    times.push_back(timed_solve(s, f, warm && i > 0));
+    ++solves;
+    it += s.summary().iterations;
+    if (s.summary().status != opt::SolveStatus::kSolved) ++failures;
+    if (!sp.advance(f, s.acceleration(0))) break;
+  }
+  mean_it = it / std::max(1, solves);
+  return times;
+}
+}  // namespace
+
+std::vector<BenchResult> run_bench_suite(const BenchOptions& options) {
+  if (options.cold_repeats < 1) throw InputError("bench.cold_repeats", "must be >= 1");
+  options.solver.check();
+  const std::vector<std::string> names =
+      options.problems.empty() ? StandardProblem::Names() : options.problems;
+  std::vector<BenchResult> out;
+  for (const auto& name : names) {
+    const StandardProblem sp(name);
+    const MpcFormulation& f = sp.initial();
+    BenchResult r;
+    r.name = name;
+    r.horizon = f.horizon;
+    MpcGuidanceSolver s;
+    s.setup(f, options.solver);
+    std::vector<double> cold;
+    cold.reserve(options.cold_repeats);
+    for (int i = 0; i < options.cold_repeats; ++i) {
+      cold.push_back(timed_solve(s, f, false));
+      if (i == 0) {
+        r.status = opt::ToString(s.summary().status);
+        r.objective = s.objective();
+        r.iterations = s.summary().iterations;
+        r.variables = s.num_variables();
+        r.constraints = s.num_constraints();
+      }
+    }
+    r.median_us = quantile(cold, 0.5);
+    r.p99_us = quantile(cold, 0.99);
+    int solves = 0, failures = 0;
+    r.cold_median_us =
+        quantile(run(sp, options.solver, false, solves, failures, r.cold_mean_iterations), 0.5);
+    r.warm_median_us = quantile(
+        run(sp, options.solver, true, r.run_solves, r.run_failures, r.warm_mean_iterations), 0.5);
+    r.run_failures = std::max(r.run_failures, failures);
+    out.push_back(r);
+  }
+  return out;
+}
+
+}  // namespace quadgnc::guidance
