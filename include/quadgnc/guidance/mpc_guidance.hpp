@@ -1,0 +1,102 @@
+#pragma once
+// Constrained guidance in the loop: TBVP (thesis 6.2.1, algorithm 3) and
+// tracking (6.2.2, algorithm 4) re-planned at every guidance sample from the
+// measured state; only a_0 is flown (algorithm 2).
+//
+// TBVP. Hover at the start until the departure time; from then on the
+// arrival time is fixed and the horizon shrinks by one per sample,
+// N_k = (t_arrival - t_k) / Ts, with the terminal equalities p_N = target,
+// v_N = 0, a_{N-1} = 0 (arrive in hover). After arrival the target is held.
+// When a problem is infeasible the horizon grows (thesis fig. 6.6) by
+// `horizon_growth` stages at a time up to `max_horizon`; the first feasible
+// horizon becomes the new arrival time. If none is feasible, or the solver
+// fails (iteration/time limit, numerical failure), no solver output is ever
+// flown: the guidance falls back to the previous plan shifted by one sample
+// while one remains, else it brakes to hover (see below), and the status
+// says so. It recovers as soon as a solve succeeds again.
+//
+// Tracking. A fixed horizon N slides over the reference: pref_k, vref_k =
+// reference(t + k Ts), aref_k = 0 (formulation page) unless
+// use_reference_acceleration. The same fallback applies on failure.
+//
+// Brake to hover (safe fallback): a = a_prev + clamp(-k_v v - a_prev,
+// +-da_max), clamped to the acceleration envelope, k_v = 1/s; the vehicle
+// comes to rest within the guidance's own rate and acceleration bounds.
+//
+// Between samples the reference is the planner's own zero-order-hold model
+// from the state the plan started from: p(t) = p_k + v_k tau + a_0 tau^2/2,
+// v(t) = v_k + a_0 tau, a = a_0 (tau = t - t_k).
+#include <optional>
+#include <vector>
+
+#include "quadgnc/guidance/guidance.hpp"
+#include "quadgnc/guidance/mpc_formulation.hpp"
+#include "quadgnc/guidance/reference.hpp"
+
+namespace quadgnc::guidance {
+
+struct MpcGuidanceConfig {
+  enum class Mode { kTbvp, kTracking };
+  Mode mode = Mode::kTbvp;
+  /// Ts, bounds, cost weights, pairs, control horizon, soft bounds; horizon
+  /// is the tracking N (TBVP: ignored, the arrival time decides).
+  MpcFormulation formulation;
+  opt::MpcQpOptions solver;
+  // TBVP
+  Eigen::Vector3d target_m = Eigen::Vector3d::Zero();
+  double departure_time_s = 0.0;
+  double arrival_time_s = 15.0;
+  int horizon_growth = 10;
+  int max_horizon = 600;
+  // Tracking
+  std::optional<ReferenceTrajectory> reference;
+  bool use_reference_acceleration = false;
+  double yaw_rad = 0.0;
+  double brake_gain_per_s = 1.0;
+  /// Warm start each solve from the previous solution shifted by one stage.
+  /// Off by default: measured on the thesis TBVP, the interior point needs
+  /// more iterations from a shifted (boundary-hugging) iterate than cold.
+  bool warm_start = false;
+};
+
+class MpcGuidance final : public Guidance {
+ public:
+  /// Validates (InputError naming the field) and sets the solver up for the
+  /// largest horizon it may need (allocates).
+  explicit MpcGuidance(const MpcGuidanceConfig& config);
+
+  [[nodiscard]] std::string_view method() const noexcept override;
+  GuidanceStep update(const GuidanceInput& in) override;
+  [[nodiscard]] FlatOutputs reference_at(double t_s) const noexcept override;
+
+  /// The formulation of the last solve and its solver (for `plan`).
+  [[nodiscard]] const MpcFormulation& last_formulation() const noexcept { return f_; }
+  [[nodiscard]] const MpcGuidanceSolver& solver() const noexcept { return solver_; }
+  /// Current TBVP arrival time (grows with the horizon).
+  [[nodiscard]] double arrival_time_s() const noexcept { return arrival_s_; }
+
+ private:
+  bool solve_tbvp(const GuidanceInput& in, GuidanceStep& step);
+  bool solve_tracking(const GuidanceInput& in, GuidanceStep& step);
+  bool solve_once(int horizon, bool warm, GuidanceStep& step);
+  void fall_back(const GuidanceInput& in, GuidanceStep& step);
+  void keep_plan();
+
+  MpcGuidanceConfig config_;
+  MpcFormulation f_;
+  MpcGuidanceSolver solver_;
+  double arrival_s_ = 0.0;
+  bool have_solution_ = false;  ///< the solver holds a solution to warm start from
+  // The plan being flown: accelerations from plan_start_k_ on.
+  std::vector<Eigen::Vector3d> plan_a_;
+  int plan_index_ = 0;
+  // Zero-order-hold segment of the current sample.
+  double t_k_ = 0.0;
+  Eigen::Vector3d p_k_ = Eigen::Vector3d::Zero(), v_k_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d a_k_ = Eigen::Vector3d::Zero();
+  bool holding_ = true;
+  Eigen::Vector3d hold_m_ = Eigen::Vector3d::Zero();
+  bool hold_set_ = false;
+};
+
+}  // namespace quadgnc::guidance
