@@ -19,6 +19,9 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#ifdef QUADGNC_OPT_TRACE
+#include <cstdio>
+#endif
 
 #include "quadgnc/error.hpp"
 #include "quadgnc/opt/mpc_qp.hpp"
@@ -865,6 +868,16 @@ void MpcQpSolver<NX, NU>::store_affine_products() {
 }
 
 template <int NX, int NU>
+void MpcQpSolver<NX, NU>::clear_affine_products() {
+  for (Boxes* b : {&bx_, &bu_}) {
+    b->pl.setZero();
+    b->pu.setZero();
+    b->psl.setZero();
+    b->psu.setZero();
+  }
+}
+
+template <int NX, int NU>
 void MpcQpSolver<NX, NU>::take_step(double a) {
   const int ex = (n_ + 1) * nx_, eu = n_ * nu_;
   x_.head(ex) += a * dx_.head(ex);
@@ -988,10 +1001,24 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
     barrier_terms(true, sigma * mu);
     solve_newton();
     recover_bound_steps(true, sigma * mu);
-    const double a_max = max_step();
-    const double alpha = std::min(1.0, tau * a_max);
+    double alpha = std::min(1.0, tau * max_step());
+    // Safeguard: when the second-order (Mehrotra) term makes the step increase
+    // the complementarity or stall, fall back to a pure centring step.
+    if (trial_gap(alpha) > gap * (1.0 - 0.05 * alpha) || alpha < 0.1 * a_aff) {
+      clear_affine_products();
+      const double sigma_c = std::max(sigma, 0.2);
+      barrier_terms(true, sigma_c * mu);
+      solve_newton();
+      recover_bound_steps(true, sigma_c * mu);
+      alpha = std::min(1.0, tau * max_step());
+    }
     if (!(alpha > 1e-12))
       return finish(near ? SolveStatus::kSolvedInaccurate : SolveStatus::kNumericalFailure);
+#ifdef QUADGNC_OPT_TRACE
+    std::fprintf(stderr,
+                 "it %d rp %.3e rd %.3e gap %.3e a_aff %.3e sigma %.3e alpha %.3e ymax %.3e\n", it,
+                 summary_.primal_residual, summary_.dual_residual, gap, a_aff, sigma, alpha, ymax);
+#endif
     take_step(alpha);
   }
 }

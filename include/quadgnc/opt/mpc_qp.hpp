@@ -75,7 +75,7 @@ struct MpcQpOptions {
   double tol_gap = 1e-10;               ///< complementarity sum t'lambda / (1 + |objective|).
   double fraction_to_boundary = 0.995;  ///< step stays this fraction inside the cone.
   double regularization = 1e-11;        ///< added to the diagonal of each Re_k (singular R).
-  double initial_slack = 1.0;           ///< cold start: minimum slack and multiplier value.
+  double initial_slack = 0.1;           ///< cold start: minimum slack and multiplier value.
   bool presolve_check = true;          ///< interval propagation for infeasibility before iterating.
   double divergence_threshold = 1e10;  ///< |multiplier| or |iterate| deemed divergent.
 
@@ -227,6 +227,7 @@ class MpcQpSolver {
   void solve_newton();
   void recover_bound_steps(bool corrector, double sigma_mu);
   void store_affine_products();
+  void clear_affine_products();
   double max_step() const;
   double trial_gap(double alpha) const;
   void take_step(double alpha);

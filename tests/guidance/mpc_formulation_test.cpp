@@ -1,0 +1,252 @@
+// The guidance formulation on the standard problems: feasibility of the plan
+// re-simulated from its accelerations, the exact objective J against the
+// solver's objective mapped back, the singular-Hessian TBVP, the separable
+// split against the coupled solver, the receding-horizon run and allocations.
+#include "quadgnc/guidance/mpc_formulation.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "quadgnc/error.hpp"
+#include "quadgnc/guidance/bench_suite.hpp"
+#include "quadgnc/guidance/standard_problems.hpp"
+#include "support/allocation_counter.hpp"
+
+namespace {
+using Eigen::Vector3d;
+using quadgnc::guidance::formulation_objective;
+using quadgnc::guidance::MpcFormulation;
+using quadgnc::guidance::MpcGuidanceSolver;
+using quadgnc::guidance::MpcPreset;
+using quadgnc::guidance::StandardProblem;
+using quadgnc::opt::SolveStatus;
+
+// Hard-bound and terminal violations of a plan, from the accelerations alone.
+void expect_feasible(const MpcFormulation& f, const std::vector<Vector3d>& a) {
+  std::vector<Vector3d> p, v;
+  quadgnc::guidance::simulate_plan(f, a, p, v);
+  double bound = 0.0;
+  auto box = [&](const Vector3d& x, const Vector3d& lo, const Vector3d& hi) {
+    for (int i = 0; i < 3; ++i) bound = std::max({bound, lo(i) - x(i), x(i) - hi(i)});
+  };
+  for (int k = 0; k < f.horizon; ++k) {
+    box(a[k], f.a_min_mps2, f.a_max_mps2);
+    const Vector3d da = a[k] - (k == 0 ? f.a_prev_mps2 : a[k - 1]);
+    if (k < f.effective_control_horizon())
+      box(da, -f.da_max_mps2, f.da_max_mps2);
+    else
+      bound = std::max(bound, da.cwiseAbs().maxCoeff());
+    box(p[k + 1], f.p_min_m, f.p_max_m);
+    box(v[k + 1], f.v_min_mps, f.v_max_mps);
+  }
+  EXPECT_LE(bound, 1e-9);
+  if (f.terminal) {
+    EXPECT_LE((p[f.horizon] - f.p_target_m).cwiseAbs().maxCoeff(), 1e-6);
+    EXPECT_LE(v[f.horizon].cwiseAbs().maxCoeff(), 1e-6);
+    EXPECT_LE(a[f.horizon - 1].cwiseAbs().maxCoeff(), 1e-6);
+  }
+}
+
+class Standard : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(Standard, SolvesFeasiblyAndJMatchesTheSolverObjective) {
+  const StandardProblem sp(GetParam());
+  const MpcFormulation& f = sp.initial();
+  MpcGuidanceSolver s;
+  s.setup(f);
+  const auto& sum = s.solve(f);
+  ASSERT_EQ(sum.status, SolveStatus::kSolved) << sum.BriefReport();
+  EXPECT_LE(sum.iterations, 25);
+  std::vector<Vector3d> a;
+  s.accelerations(a);
+  ASSERT_EQ(static_cast<int>(a.size()), f.horizon);
+  expect_feasible(f, a);
+  const double J = formulation_objective(f, a);
+  EXPECT_NEAR(J, s.objective(), 1e-9 * (1.0 + std::abs(J)));
+  // The planner's states are the re-simulated ones.
+  std::vector<Vector3d> p, v;
+  quadgnc::guidance::simulate_plan(f, a, p, v);
+  EXPECT_LE((p[f.horizon] - s.position(f.horizon)).norm(), 1e-8);
+  EXPECT_LE((v[f.horizon] - s.velocity(f.horizon)).norm(), 1e-8);
+  // Optimality probe: a feasible perturbation cannot lower J (convexity).
+  std::vector<Vector3d> b = a;
+  for (int k = 0; k < f.horizon; ++k) b[k] *= 0.999;
+  if (quadgnc::guidance::formulation_violation(f, b) <= 0.0)
+    EXPECT_GE(formulation_objective(f, b), J - 1e-9 * (1.0 + std::abs(J)));
+}
+
+INSTANTIATE_TEST_SUITE_P(Problems, Standard, ::testing::ValuesIn(StandardProblem::Names()),
+                         [](const auto& info) {
+                           std::string n = info.param;
+                           for (auto& c : n)
+                             if (c == '-') c = '_';
+                           return n;
+                         });
+
+TEST(MpcFormulation, SingularHessianTbvpGammaAZero) {
+  // Pair cost only (PSD, zero for a_x = a_y = a_z): the symmetric target has
+  // J* = 0; the solver must accept the singular Hessian and reach it.
+  MpcFormulation f = StandardProblem("tbvp-thesis-N150").initial();
+  f.gamma_a = 0.0;
+  MpcGuidanceSolver s;
+  s.setup(f);
+  const auto& sum = s.solve(f);
+  ASSERT_TRUE(sum.IsSolutionUsable()) << sum.BriefReport();
+  std::vector<Vector3d> a;
+  s.accelerations(a);
+  expect_feasible(f, a);
+  EXPECT_LE(formulation_objective(f, a), 1e-7);
+  EXPECT_NEAR(formulation_objective(f, a), s.objective(), 1e-9);
+}
+
+TEST(MpcFormulation, TieBreakChangesJByLessThan1e5) {
+  const MpcFormulation f = StandardProblem("tbvp-thesis-N150").initial();
+  MpcGuidanceSolver s;
+  s.setup(f);
+  ASSERT_EQ(s.solve(f).status, SolveStatus::kSolved);
+  std::vector<Vector3d> a;
+  s.accelerations(a);
+  MpcFormulation pure = f;
+  pure.gamma_a = 0.0;
+  EXPECT_LT(formulation_objective(pure, a), 1e-5);
+}
+
+TEST(MpcFormulation, SeparableSplitMatchesCoupledSolver) {
+  MpcFormulation f = StandardProblem("tbvp-tilt-N150").initial();
+  f.horizon = 60;
+  f.p_target_m = {3.0, -2.0, 1.0};
+  MpcGuidanceSolver split;
+  split.setup(f);
+  ASSERT_TRUE(split.separable());
+  ASSERT_EQ(split.solve(f).status, SolveStatus::kSolved);
+  MpcFormulation g = f;
+  g.pairs = {{0, 1}};
+  g.rho = 1e-14;  // structurally coupled, numerically the same problem
+  MpcGuidanceSolver coupled;
+  coupled.setup(g);
+  ASSERT_FALSE(coupled.separable());
+  ASSERT_EQ(coupled.solve(g).status, SolveStatus::kSolved);
+  EXPECT_NEAR(split.objective(), coupled.objective(), 1e-7 * (1 + std::abs(split.objective())));
+  for (int k = 0; k < f.horizon; ++k)
+    EXPECT_LE((split.acceleration(k) - coupled.acceleration(k)).norm(), 1e-5);
+}
+
+TEST(MpcFormulation, RecedingHorizonWarmEqualsColdAndAllocatesNothing) {
+  for (const std::string name : {"tracking-figure8-N30", "tbvp-tilt-N150", "tbvp-thesis-N150"}) {
+    const StandardProblem sp(name);
+    MpcFormulation fw = sp.initial(), fc = sp.initial();
+    MpcGuidanceSolver warm, cold;
+    warm.setup(fw);
+    cold.setup(fc);
+    int steps = 0;
+    std::size_t allocations = 0;
+    for (int i = 0; i < 40; ++i, ++steps) {
+      quadgnc::test::AllocationScope scope;
+      const auto status_w = warm.solve(fw, i > 0).status;
+      const Vector3d aw = warm.acceleration(0);
+      const bool more = sp.advance(fw, aw);
+      allocations += scope.count();
+      ASSERT_EQ(status_w, SolveStatus::kSolved) << name << " step " << i;
+      ASSERT_EQ(cold.solve(fc, false).status, SolveStatus::kSolved) << name << " step " << i;
+      // tbvp-thesis is strictly convex only through the 1e-6 tie-break: its
+      // plan is determined to ~1e-5 by a 1e-10 objective accuracy.
+      const double tol = name == std::string("tbvp-thesis-N150") ? 2e-5 : 1e-6;
+      EXPECT_LE((aw - cold.acceleration(0)).norm(), tol) << name << " step " << i;
+      EXPECT_NEAR(warm.objective(), cold.objective(), 1e-6 * (1 + std::abs(cold.objective())));
+      sp.advance(fc, cold.acceleration(0));
+      if (!more) break;
+    }
+    EXPECT_EQ(allocations, 0u) << name;
+    EXPECT_GT(steps, 10);
+  }
+}
+
+TEST(MpcFormulation, ShrinkingTbvpKeepsArrivalTime) {
+  const StandardProblem sp("tbvp-tilt-N150");
+  MpcFormulation f = sp.initial();
+  MpcGuidanceSolver s;
+  s.setup(f);
+  int solves = 0;
+  do {
+    ASSERT_EQ(s.solve(f, solves > 0).status, SolveStatus::kSolved) << "N " << f.horizon;
+    ++solves;
+  } while (sp.advance(f, s.acceleration(0)));
+  EXPECT_EQ(solves, 150);
+  // After the last sample the model sits at the target in hover.
+  EXPECT_LE((f.p0_m - Vector3d(10, 10, 10)).norm(), 1e-6);
+  EXPECT_LE(f.v0_mps.norm(), 1e-6);
+  EXPECT_LE(f.a_prev_mps2.norm(), 1e-6);
+}
+
+TEST(MpcFormulation, UnreachableTargetIsInfeasibleNotASolution) {
+  MpcFormulation f = StandardProblem("tbvp-thesis-N150").initial();
+  f.horizon = 20;
+  MpcGuidanceSolver s;
+  s.setup(f);
+  const auto& sum = s.solve(f);
+  EXPECT_EQ(sum.status, SolveStatus::kPrimalInfeasible);
+  EXPECT_FALSE(sum.IsSolutionUsable());
+}
+
+TEST(MpcFormulation, SoftBoundsRecoverFromAStartOutsideTheBox) {
+  MpcFormulation f = StandardProblem("tracking-figure8-N30").initial();
+  f.v_min_mps = Vector3d::Constant(-1.91);
+  f.v_max_mps = Vector3d::Constant(1.91);
+  f.v0_mps = {2.5, 0.0, 0.0};  // outside |v| <= 1.91 and unrecoverable in one sample
+  {
+    MpcGuidanceSolver hard;
+    hard.setup(f);
+    EXPECT_EQ(hard.solve(f).status, SolveStatus::kPrimalInfeasible);
+  }
+  f.soft_bounds = true;
+  MpcGuidanceSolver s;
+  s.setup(f);
+  ASSERT_EQ(s.solve(f).status, SolveStatus::kSolved) << s.summary().BriefReport();
+  std::vector<Vector3d> a;
+  s.accelerations(a);
+  // The objective includes the exact penalty: J + w * violation.
+  std::vector<Vector3d> p, v;
+  quadgnc::guidance::simulate_plan(f, a, p, v);
+  double pen = 0.0;
+  for (int k = 1; k <= f.horizon; ++k)
+    for (int i = 0; i < 3; ++i)
+      pen += f.soft_weight * (std::max(0.0, v[k](i) - 1.91) + std::max(0.0, -1.91 - v[k](i)));
+  EXPECT_GT(pen, 0.0);
+  EXPECT_NEAR(s.objective(), formulation_objective(f, a) + pen, 1e-6 * (1 + s.objective()));
+}
+
+TEST(MpcFormulation, ValidationNamesTheField) {
+  MpcFormulation f = quadgnc::guidance::make_formulation(MpcPreset::kThesisTracking, 10);
+  f.a_min_mps2.x() = 50.0;
+  try {
+    f.validate();
+    FAIL();
+  } catch (const quadgnc::InputError& e) {
+    EXPECT_EQ(e.field(), "mpc.a_min_mps2/a_max_mps2");
+  }
+  f = quadgnc::guidance::make_formulation(MpcPreset::kThesisTracking, 10);
+  f.pref_m.resize(3);
+  EXPECT_THROW(f.validate(), quadgnc::InputError);
+  f = quadgnc::guidance::make_formulation(MpcPreset::kThesisTracking, 10);
+  f.gamma = std::nan("");
+  EXPECT_THROW(f.validate(), quadgnc::InputError);
+  EXPECT_THROW(StandardProblem("no-such-problem"), quadgnc::InputError);
+}
+
+TEST(BenchSuite, ReportsEveryRequestedProblem) {
+  quadgnc::guidance::BenchOptions o;
+  o.cold_repeats = 2;
+  o.problems = {"tracking-figure8-N10"};
+  const auto r = quadgnc::guidance::run_bench_suite(o);
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_EQ(r[0].status, "solved");
+  EXPECT_EQ(r[0].horizon, 10);
+  EXPECT_EQ(r[0].variables, 10 * 12);
+  EXPECT_GT(r[0].median_us, 0.0);
+  EXPECT_GE(r[0].p99_us, r[0].median_us);
+  EXPECT_EQ(r[0].run_failures, 0);
+}
+
+}  // namespace
