@@ -93,6 +93,7 @@ nlohmann::json summary_json(const flight::FlightResult& result) {
   j["saturation_time_s"] = s.saturation_time_s;
   j["infeasible_solves"] = s.infeasible_solves;
   j["fallbacks"] = s.fallbacks;
+  j["solver_retries"] = s.solver_retries;
   j["solve_time_us"] = {{"median", s.solve_time.median_us},
                         {"p99", s.solve_time.p99_us},
                         {"max", s.solve_time.max_us},
@@ -118,9 +119,9 @@ std::string human_summary(const flight::FlightResult& result) {
                      s.max_bound_violation, s.saturation_time_s, s.min_altitude_m);
   out += fmt::format(
       "  solves {}: median {:.1f} us, p99 {:.1f} us, max {:.1f} us; infeasible {}, "
-      "fallbacks {}\n",
+      "fallbacks {}, regularised retries {}\n",
       s.solve_time.count, s.solve_time.median_us, s.solve_time.p99_us, s.solve_time.max_us,
-      s.infeasible_solves, s.fallbacks);
+      s.infeasible_solves, s.fallbacks, s.solver_retries);
   return out;
 }
 

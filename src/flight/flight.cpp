@@ -176,6 +176,7 @@ FlightResult fly(const FlightConfig& config, const ProgressFn& progress) {
     rec.infeasible = step.infeasible;
     if (step.solved) solve_times.push_back(step.solve_time_us);
     if (step.infeasible) ++S.infeasible_solves;
+    if (step.retried) ++S.solver_retries;
     if (step.status == guidance::GuidanceStatus::kFallback) ++S.fallbacks;
     S.max_plan_violation =
         std::max(S.max_plan_violation, plan_step_violation(bounds, step.a_cmd_local, a_cmd_prev));

@@ -67,6 +67,21 @@ bool MpcGuidance::solve_once(int horizon, bool warm, GuidanceStep& step) {
   step.solver_status = opt::ToString(s.status);
   if (infeasible(s)) step.infeasible = true;
   have_solution_ = usable(s);
+  if (!have_solution_ && !infeasible(s) && config_.retry_gamma_a > f_.gamma_a) {
+    // The pair cost is singular; from an asymmetric state the interior point
+    // can stall on the 1e-6 tie-break. Retry once, cold, with a stronger
+    // tie-break: a slightly different optimum, never an unsolved one.
+    const double gamma_a = f_.gamma_a;
+    f_.gamma_a = config_.retry_gamma_a;
+    const opt::MpcQpSummary& r = solver_.solve(f_, false);
+    f_.gamma_a = gamma_a;
+    step.iterations += r.iterations;
+    step.solve_time_us += r.solve_time_us;
+    step.solver_status = opt::ToString(r.status);
+    step.retried = true;
+    if (infeasible(r)) step.infeasible = true;
+    have_solution_ = usable(r);
+  }
   return have_solution_;
 }
 
@@ -159,6 +174,18 @@ GuidanceStep MpcGuidance::update(const GuidanceInput& in) {
     return step;
   }
   holding_ = false;
+  const int remaining = static_cast<int>(std::lround((arrival_s_ - in.t_s) / f_.Ts_s));
+  if (tbvp && remaining <= config_.freeze_horizon &&
+      plan_index_ + 1 < static_cast<int>(plan_a_.size())) {
+    // Terminal phase: fly the last plan to its end (Bellman: its tail stays
+    // optimal); the position loop absorbs the small deviations that would
+    // make a re-planned terminal equality infeasible under the rate bound.
+    ++plan_index_;
+    a_k_ = plan_a_[static_cast<std::size_t>(plan_index_)];
+    step.status = GuidanceStatus::kFollowing;
+    step.a_cmd_local = a_k_;
+    return step;
+  }
   const bool ok = tbvp ? solve_tbvp(in, step) : solve_tracking(in, step);
   if (ok) {
     keep_plan();

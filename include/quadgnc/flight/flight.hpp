@@ -68,6 +68,7 @@ struct FlightSummary {
   double saturation_time_s = 0.0;     ///< time with a saturated allocation
   int infeasible_solves = 0;
   int fallbacks = 0;
+  int solver_retries = 0;  ///< solves that needed the regularised retry
   SolveTimeStats solve_time;
   std::string status = "ok";  ///< "ok", or why the flight is not trustworthy
 };

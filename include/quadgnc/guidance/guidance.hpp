@@ -54,6 +54,7 @@ struct GuidanceStep {
   double solve_time_us = 0.0;           ///< wall time of this update's solve(s)
   bool solved = false;                  ///< an optimisation problem was solved this sample
   bool infeasible = false;              ///< a solve this sample reported infeasibility
+  bool retried = false;                 ///< solved only after a regularised retry
   std::string_view solver_status = "";  ///< the solver's own status word
 };
 

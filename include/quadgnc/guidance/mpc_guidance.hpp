@@ -57,6 +57,14 @@ struct MpcGuidanceConfig {
   /// Off by default: measured on the thesis TBVP, the interior point needs
   /// more iterations from a shifted (boundary-hugging) iterate than cold.
   bool warm_start = false;
+  /// When a solve stops without a solution for a reason other than
+  /// infeasibility (iteration limit, numerical failure), retry once with
+  /// gamma_a raised to this value (0 = no retry). The thesis TBVP cost is
+  /// singular and its 1e-6 tie-break can stall the interior point.
+  double retry_gamma_a = 1e-4;
+  /// TBVP: in the last `freeze_horizon` samples before arrival the last plan
+  /// is flown to its end instead of re-planned (0 = re-plan to the end).
+  int freeze_horizon = 10;
 };
 
 class MpcGuidance final : public Guidance {
