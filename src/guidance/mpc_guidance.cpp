@@ -144,6 +144,7 @@ void MpcGuidance::fall_back(const GuidanceInput& in, GuidanceStep& step) {
   a_k_ = a;
   plan_a_.clear();
   plan_index_ = 0;
+  braking_ = true;
 }
 
 GuidanceStep MpcGuidance::update(const GuidanceInput& in) {
@@ -167,8 +168,11 @@ GuidanceStep MpcGuidance::update(const GuidanceInput& in) {
     return step;
   }
   if (tbvp && in.t_s + 0.5 * f_.Ts_s >= arrival_s_) {
-    holding_ = true;  // arrived: hold the target
-    hold_m_ = config_.target_m;
+    // Arrived: hold the target, unless the plan to it was lost (braking in
+    // fallback): then hold where the vehicle is rather than fly there
+    // unconstrained.
+    if (!holding_) hold_m_ = braking_ ? in.p_local : config_.target_m;
+    holding_ = true;
     a_k_.setZero();
     step.status = GuidanceStatus::kHolding;
     return step;
@@ -188,6 +192,7 @@ GuidanceStep MpcGuidance::update(const GuidanceInput& in) {
   }
   const bool ok = tbvp ? solve_tbvp(in, step) : solve_tracking(in, step);
   if (ok) {
+    braking_ = false;
     keep_plan();
     a_k_ = plan_a_.front();
   } else {

@@ -103,6 +103,7 @@ class MpcGuidance final : public Guidance {
   Eigen::Vector3d p_k_ = Eigen::Vector3d::Zero(), v_k_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d a_k_ = Eigen::Vector3d::Zero();
   bool holding_ = true;
+  bool braking_ = false;  ///< flying the brake-to-hover fallback
   Eigen::Vector3d hold_m_ = Eigen::Vector3d::Zero();
   bool hold_set_ = false;
 };

@@ -1,0 +1,112 @@
+// Constrained guidance (TBVP, tracking) flown closed loop on the nonlinear
+// vehicle, and the plan it flies checked against the formulation page.
+#include <gtest/gtest.h>
+
+#include "quadgnc/flight/flight.hpp"
+#include "quadgnc/guidance/mpc_guidance.hpp"
+
+namespace quadgnc::flight {
+namespace {
+
+FlightConfig thesis_tbvp() {
+  FlightConfig c;
+  c.name = "thesis-tbvp";
+  c.simulation.duration_s = 15.0;
+  c.target.given = true;
+  c.target.position_m = Eigen::Vector3d(10.0, 10.0, 10.0);
+  c.target.departure_time_s = 3.0;
+  c.target.arrival_time_s = 12.0;
+  c.guidance.method = GuidanceMethod::kTbvp;
+  c.guidance.mpc.preset = "thesis-tbvp";
+  return c;
+}
+
+TEST(TbvpFlight, ArrivesInHoverWithinFiveCentimetres) {
+  const FlightResult r = fly(thesis_tbvp());
+  const FlightSummary& s = r.summary;
+  EXPECT_LT(s.final_position_error_m, 0.05);
+  EXPECT_LT(r.samples.back().v_local.norm(), 0.05);
+  EXPECT_GE(s.min_altitude_m, 0.0);
+  // Hover until departure: nothing moved before 3 s.
+  for (const auto& rec : r.samples) {
+    if (rec.t_s < 2.95) EXPECT_LT(rec.p_local.norm(), 1e-6) << rec.t_s;
+  }
+  // The commanded accelerations never leave the envelope or the rate bound.
+  EXPECT_LT(s.max_plan_violation, 1e-6);
+  // The flown trajectory stays within the controller tolerance of the bounds
+  // (0.01 m/s^2 per sample on the acceleration rate, documented in README).
+  EXPECT_LT(s.max_bound_violation, 0.01);
+  EXPECT_LT(s.max_tilt_deg, 10.0);
+}
+
+TEST(TbvpFlight, FirstPlanMeetsBoundsTerminalEqualitiesAndItsObjective) {
+  const FlightConfig c = thesis_tbvp();
+  guidance::MpcGuidance g(mpc_guidance_config(c));
+  guidance::GuidanceInput in;
+  in.t_s = 3.0;
+  const guidance::GuidanceStep step = g.update(in);
+  ASSERT_EQ(step.status, guidance::GuidanceStatus::kPlanned);
+  ASSERT_EQ(step.horizon, 90);
+  std::vector<Eigen::Vector3d> a;
+  g.solver().accelerations(a);
+  guidance::MpcFormulation f = g.last_formulation();
+  EXPECT_LT(guidance::formulation_violation(f, a), 1e-6);
+  // J recomputed from the accelerations alone equals the solver's objective.
+  const double J = guidance::formulation_objective(f, a);
+  EXPECT_NEAR(J, g.solver().objective(), 1e-8 * (1.0 + std::abs(J)));
+  // Terminal hover: p_N = target, v_N = 0.
+  EXPECT_LT((g.solver().position(90) - c.target.position_m).norm(), 1e-6);
+  EXPECT_LT(g.solver().velocity(90).norm(), 1e-6);
+}
+
+TEST(TbvpFlight, ImpossibleTargetGrowsTheHorizonThenBrakesWithoutCrashing) {
+  FlightConfig c = thesis_tbvp();
+  c.target.position_m = Eigen::Vector3d(60.0, 0.0, 5.0);  // 60 m in 2 s at da <= 0.1
+  c.target.arrival_time_s = 5.0;
+  c.guidance.mpc.max_horizon = 60;
+  c.guidance.mpc.horizon_growth = 20;
+  c.simulation.duration_s = 8.0;
+  const FlightResult r = fly(c);
+  EXPECT_GT(r.summary.infeasible_solves, 0);
+  EXPECT_GT(r.summary.fallbacks, 0);
+  EXPECT_EQ(r.summary.status, "fallback");
+  EXPECT_GE(r.summary.min_altitude_m, 0.0);
+  EXPECT_LT(r.summary.max_plan_violation, 1e-6);    // the brake respects the envelope
+  EXPECT_LT(r.samples.back().v_local.norm(), 0.5);  // it is braking, not flying off
+}
+
+TEST(TrackingFlight, FigureEightHasNoInfeasibleSolve) {
+  FlightConfig c;
+  c.name = "thesis-figure8";
+  c.simulation.duration_s = 30.0;
+  c.initial.position_m = Eigen::Vector3d(0.0, 0.0, 2.0);
+  c.guidance.method = GuidanceMethod::kTracking;
+  c.guidance.mpc.preset = "thesis-tracking";
+  c.guidance.mpc.horizon = 30;
+  c.guidance.reference.type = "figure8";
+  const FlightResult r = fly(c);
+  EXPECT_EQ(r.summary.infeasible_solves, 0);
+  EXPECT_EQ(r.summary.fallbacks, 0);
+  EXPECT_LT(r.summary.max_plan_violation, 1e-6);
+  // Documented in README: RMS distance to the reference (the reference
+  // starts at full speed, the vehicle in hover, and da <= 0.1 per sample).
+  EXPECT_LT(r.summary.rms_tracking_error_m, 0.6);
+  EXPECT_GT(r.summary.min_altitude_m, 1.5);
+}
+
+TEST(TrackingFlight, ThesisStepReachesTheReference) {
+  FlightConfig c;
+  c.simulation.duration_s = 15.0;
+  c.guidance.method = GuidanceMethod::kTracking;
+  c.guidance.mpc.horizon = 60;
+  c.guidance.reference.type = "step";
+  c.guidance.reference.step_time_s = 3.0;
+  c.guidance.reference.step_position_m = Eigen::Vector3d(10.0, 10.0, 10.0);
+  const FlightResult r = fly(c);
+  EXPECT_LT(r.summary.final_position_error_m, 0.05);
+  EXPECT_EQ(r.summary.infeasible_solves, 0);
+  EXPECT_LT(r.summary.max_plan_violation, 1e-6);
+}
+
+}  // namespace
+}  // namespace quadgnc::flight
