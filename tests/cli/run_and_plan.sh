@@ -25,6 +25,17 @@ grep -q '"method": "polynomial"' "$tmp/plan.json" || fail "plan method"
 grep -q '"within_bounds"' "$tmp/plan.json" || fail "plan within_bounds"
 grep -q '0.00588' "$tmp/plan.json" || fail "plan C4 = 0.00588"
 
+"$bin" plan "$root/scenarios/thesis-tbvp.toml" --json > "$tmp/tbvp.json"
+for key in method horizon status objective a0 accelerations positions max_tilt_deg solve_time_us iterations; do
+  grep -q "\"$key\"" "$tmp/tbvp.json" || fail "tbvp plan lacks $key"
+done
+grep -q '"status": "solved"' "$tmp/tbvp.json" || fail "tbvp plan not solved"
+grep -q '"horizon": 90' "$tmp/tbvp.json" || fail "tbvp horizon departure 3 s -> arrival 12 s = 90"
+
+"$bin" run "$root/scenarios/thesis-tbvp.toml" --out "$tmp/tbvp" --quiet
+grep -q '"infeasible_solves"' "$tmp/tbvp/summary.json" || fail "tbvp summary lacks infeasible_solves"
+grep -q '"fallbacks"' "$tmp/tbvp/summary.json" || fail "tbvp summary lacks fallbacks"
+
 check_error() {  # check_error NAME EXPECTED_TEXT  (scenario read from stdin)
   cat > "$tmp/$1.toml"
   if "$bin" run "$tmp/$1.toml" --out "$tmp/bad" > "$tmp/$1.out" 2> "$tmp/$1.err"; then
