@@ -97,6 +97,23 @@ std::string MpcQpSummary::BriefReport() const {
   return os.str();
 }
 
+namespace {
+// Solves (L L') X = X in place, L the lower triangle of a Cholesky factor of
+// small fixed size, by row operations on X.
+template <typename MatL, typename MatX>
+void chol_solve(const MatL& L, MatX& X) {
+  const Eigen::Index n = L.rows();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index l = 0; l < i; ++l) X.row(i) -= L(i, l) * X.row(l);
+    X.row(i) /= L(i, i);
+  }
+  for (Eigen::Index i = n - 1; i >= 0; --i) {
+    for (Eigen::Index l = i + 1; l < n; ++l) X.row(i) -= L(l, i) * X.row(l);
+    X.row(i) /= L(i, i);
+  }
+}
+}  // namespace
+
 template <int NX, int NU>
 void MpcQpSolver<NX, NU>::Boxes::resize(int n) {
   for (Eigen::VectorXd* v :
@@ -135,22 +152,22 @@ void MpcQpSolver<NX, NU>::setup(const MpcQpDims& dims, const MpcQpOptions& optio
   q_.assign(N + 1, StateVec::Zero(nx_));
   r_.assign(N + 1, InputVec::Zero(nu_));
   x0_ = StateVec::Zero(nx_);
-  C_ = MatTX::Zero(nt_, nx_);
-  d_ = VecT::Zero(nt_);
+  C_ = MatXX::Zero(nx_, nx_);
+  d_ = StateVec::Zero(nx_);
   bx_.resize((N + 1) * nx_);
   bu_.resize(N * nu_);
   x_.setZero((N + 1) * nx_);
   u_.setZero(N * nu_);
   pi_.setZero((N + 1) * nx_);
-  tnu_ = VecT::Zero(nt_);
+  tnu_ = StateVec::Zero(nx_);
   rdyn_.setZero(N * nx_);
   rx_.setZero((N + 1) * nx_);
   ru_.setZero(N * nu_);
-  rterm_ = VecT::Zero(nt_);
+  rterm_ = StateVec::Zero(nx_);
   dx_.setZero((N + 1) * nx_);
   du_.setZero(N * nu_);
   pip_.setZero((N + 1) * nx_);
-  nup_ = VecT::Zero(nt_);
+  nup_ = StateVec::Zero(nx_);
   P_.assign(N + 1, MatXX::Zero(nx_, nx_));
   K_.assign(N, MatUX::Zero(nu_, nx_));
   Re_llt_.assign(N, Eigen::LLT<MatUU>(nu_));
@@ -159,13 +176,14 @@ void MpcQpSolver<NX, NU>::setup(const MpcQpDims& dims, const MpcQpOptions& optio
   kvec_.setZero(N * nu_);
   gx_.setZero((N + 1) * nx_);
   gu_.setZero(N * nu_);
-  W_ = MatXT::Zero(nx_, nt_);
-  Wtmp_ = MatXT::Zero(nx_, nt_);
-  BW_ = MatUT::Zero(nu_, nt_);
-  G_ = MatTT::Zero(nt_, nt_);
-  G_llt_ = Eigen::LLT<MatTT>(nt_);
-  G_llt_.compute(MatTT::Identity(nt_, nt_));
-  nu_rhs_ = VecT::Zero(nt_);
+  W_ = MatXX::Zero(nx_, nx_);
+  Wtmp_ = MatXX::Zero(nx_, nx_);
+  BW_ = MatUX::Zero(nu_, nx_);
+  RBW_ = MatUX::Zero(nu_, nx_);
+  G_ = MatXX::Zero(nx_, nx_);
+  G_llt_ = Eigen::LLT<MatXX>(nx_);
+  G_llt_.compute(MatXX::Identity(nx_, nx_));
+  nu_rhs_ = StateVec::Zero(nx_);
   AtP_ = MatXX::Zero(nx_, nx_);
   He_ = MatXX::Zero(nx_, nx_);
   BtP_ = MatUX::Zero(nu_, nx_);
@@ -303,7 +321,7 @@ template <int NX, int NU>
 void MpcQpSolver<NX, NU>::set_terminal_constraint(const MatTX& C, const VecT& d) {
   if (C.rows() != nt_ || C.cols() != nx_ || !all_finite(C))
     throw InputError("terminal.C", "must be finite, n_terminal x nx");
-  C_ = C;
+  C_.topRows(nt_) = C;
   set_terminal_target(d);
 }
 
@@ -311,7 +329,7 @@ template <int NX, int NU>
 void MpcQpSolver<NX, NU>::set_terminal_target(const VecT& d) {
   if (d.size() != nt_ || !all_finite(d))
     throw InputError("terminal.d", "must be finite, size n_terminal");
-  d_ = d;
+  d_.head(nt_) = d;
 }
 
 template <int NX, int NU>
@@ -465,8 +483,8 @@ void MpcQpSolver<NX, NU>::initialize(int warm_shift) {
     for (int i = 0; i < n_ * nu_; ++i) u_(i) = std::clamp(0.0, bu_.lb(i), bu_.ub(i));
     seg_x(x_, 0) = x0_;
     for (int k = 0; k < n_; ++k) {
-      seg_x(x_, k + 1).noalias() = A_[k] * seg_x(x_, k);
-      seg_x(x_, k + 1).noalias() += B_[k] * seg_u(u_, k);
+      seg_x(x_, k + 1).noalias() = A_[k].lazyProduct(seg_x(x_, k));
+      seg_x(x_, k + 1).noalias() += B_[k].lazyProduct(seg_u(u_, k));
       seg_x(x_, k + 1) += c_[k];
     }
     pi_.setZero();
@@ -524,35 +542,36 @@ void MpcQpSolver<NX, NU>::compute_residuals() {
   double rp = 0.0, rd = 0.0;
   for (int k = 0; k < n_; ++k) {
     auto r = seg_x(rdyn_, k);
-    r.noalias() = A_[k] * xs(k);
-    r.noalias() += B_[k] * us(k);
+    r.noalias() = A_[k].lazyProduct(xs(k));
+    r.noalias() += B_[k].lazyProduct(us(k));
     r += c_[k] - xs(k + 1);
     rp = std::max(rp, r.template lpNorm<Eigen::Infinity>());
   }
   if (nt_ > 0) {
-    rterm_.noalias() = d_ - C_ * xs(n_);
+    rterm_ = d_;
+    rterm_.noalias() -= C_.lazyProduct(xs(n_));
     rp = std::max(rp, rterm_.template lpNorm<Eigen::Infinity>());
   }
   // Stationarity in x (stages 1..N) and u (0..N-1).
   for (int k = 1; k <= n_; ++k) {
     auto r = seg_x(rx_, k);
-    r.noalias() = Q_[k] * xs(k);
+    r.noalias() = Q_[k].lazyProduct(xs(k));
     r += q_[k] - pis(k);
     if (k < n_) {
-      r.noalias() += S_[k].transpose() * us(k);
-      r.noalias() += A_[k].transpose() * pis(k + 1);
+      r.noalias() += S_[k].transpose().lazyProduct(us(k));
+      r.noalias() += A_[k].transpose().lazyProduct(pis(k + 1));
     } else if (nt_ > 0) {
-      r.noalias() += C_.transpose() * tnu_;
+      r.noalias() += C_.transpose().lazyProduct(tnu_);
     }
     r -= seg_x(bx_.ll, k) - seg_x(bx_.lu, k);
     rd = std::max(rd, r.template lpNorm<Eigen::Infinity>());
   }
   for (int k = 0; k < n_; ++k) {
     auto r = seg_u(ru_, k);
-    r.noalias() = R_[k] * us(k);
-    r.noalias() += S_[k] * xs(k);
+    r.noalias() = R_[k].lazyProduct(us(k));
+    r.noalias() += S_[k].lazyProduct(xs(k));
     r += r_[k];
-    r.noalias() += B_[k].transpose() * pis(k + 1);
+    r.noalias() += B_[k].transpose().lazyProduct(pis(k + 1));
     r -= seg_u(bu_.ll, k) - seg_u(bu_.lu, k);
     rd = std::max(rd, r.template lpNorm<Eigen::Infinity>());
   }
@@ -658,14 +677,14 @@ void MpcQpSolver<NX, NU>::barrier_terms(bool corrector, double sigma_mu) {
   // Newton gradient g = H z + q_lin + barrier contribution.
   for (int k = 1; k <= n_; ++k) {
     auto g = seg_x(gx_, k);
-    g.noalias() = Q_[k] * xs(k);
+    g.noalias() = Q_[k].lazyProduct(xs(k));
     g += q_[k] + seg_x(bx_.g, k);
-    if (k < n_) g.noalias() += S_[k].transpose() * us(k);
+    if (k < n_) g.noalias() += S_[k].transpose().lazyProduct(us(k));
   }
   for (int k = 0; k < n_; ++k) {
     auto g = seg_u(gu_, k);
-    g.noalias() = R_[k] * us(k);
-    g.noalias() += S_[k] * xs(k);
+    g.noalias() = R_[k].lazyProduct(us(k));
+    g.noalias() += S_[k].lazyProduct(xs(k));
     g += r_[k] + seg_u(bu_.g, k);
   }
 }
@@ -673,6 +692,7 @@ void MpcQpSolver<NX, NU>::barrier_terms(bool corrector, double sigma_mu) {
 // ---- Riccati factorisation ------------------------------------------------------
 template <int NX, int NU>
 bool MpcQpSolver<NX, NU>::factorize() {
+  constexpr bool kSmallNu = NU != Eigen::Dynamic && NU <= 4;
   P_[n_] = Q_[n_];
   P_[n_].diagonal() += seg_x(bx_.dl, n_) + seg_x(bx_.du, n_);
   if (nt_ > 0) {
@@ -681,32 +701,45 @@ bool MpcQpSolver<NX, NU>::factorize() {
   }
   for (int k = n_ - 1; k >= 0; --k) {
     const MatXX& P = P_[k + 1];
-    BtP_.noalias() = B_[k].transpose() * P;
+    BtP_.noalias() = B_[k].transpose().lazyProduct(P);
     Re_ = R_[k];
-    Re_.noalias() += BtP_ * B_[k];
+    Re_.noalias() += BtP_.lazyProduct(B_[k]);
     Re_.diagonal() += seg_u(bu_.dl, k) + seg_u(bu_.du, k);
     Re_.diagonal().array() += options_.regularization;
     Ge_ = S_[k];
-    Ge_.noalias() += BtP_ * A_[k];
+    Ge_.noalias() += BtP_.lazyProduct(A_[k]);
     Re_llt_[k].compute(Re_);
     if (Re_llt_[k].info() != Eigen::Success) return false;
-    K_[k] = -Ge_;
-    Re_llt_[k].solveInPlace(K_[k]);
+    if constexpr (kSmallNu) {
+      // Small fixed NU: Cholesky solves by row operations (Eigen's triangular
+      // solves with a matrix right-hand side take a generic blocked path that
+      // costs more than the whole Riccati step at these sizes).
+      K_[k] = -Ge_;
+      chol_solve(Re_llt_[k].matrixLLT(), K_[k]);
+    } else {
+      K_[k] = -Ge_;
+      Re_llt_[k].solveInPlace(K_[k]);
+    }
     if (nt_ > 0) {
       // G += (B'W)' Re^{-1} (B'W);  W <- A'W + K'(B'W)
-      BW_.noalias() = B_[k].transpose() * W_;
-      Wtmp_.noalias() = A_[k].transpose() * W_;
-      Wtmp_.noalias() += K_[k].transpose() * BW_;
-      Re_llt_[k].matrixL().solveInPlace(BW_);
-      G_.noalias() += BW_.transpose() * BW_;
+      BW_.noalias() = B_[k].transpose().lazyProduct(W_);
+      Wtmp_.noalias() = A_[k].transpose().lazyProduct(W_);
+      Wtmp_.noalias() += K_[k].transpose().lazyProduct(BW_);
+      RBW_ = BW_;
+      if constexpr (kSmallNu) {
+        chol_solve(Re_llt_[k].matrixLLT(), RBW_);
+      } else {
+        Re_llt_[k].solveInPlace(RBW_);
+      }
+      G_.noalias() += BW_.transpose().lazyProduct(RBW_);
       W_ = Wtmp_;
     }
     if (k >= 1) {
       MatXX& Pk = P_[k];
-      AtP_.noalias() = A_[k].transpose() * P;
+      AtP_.noalias() = A_[k].transpose().lazyProduct(P);
       Pk = Q_[k];
-      Pk.noalias() += AtP_ * A_[k];
-      Pk.noalias() += Ge_.transpose() * K_[k];
+      Pk.noalias() += AtP_.lazyProduct(A_[k]);
+      Pk.noalias() += Ge_.transpose().lazyProduct(K_[k]);
       Pk.diagonal() += seg_x(bx_.dl, k) + seg_x(bx_.du, k);
       He_ = Pk.transpose();
       Pk = 0.5 * (Pk + He_);
@@ -715,6 +748,7 @@ bool MpcQpSolver<NX, NU>::factorize() {
   if (nt_ > 0) {
     const double reg = 1e-13 * (1.0 + G_.diagonal().cwiseAbs().maxCoeff());
     G_.diagonal().array() += reg;
+    for (int i = nt_; i < nx_; ++i) G_(i, i) = 1.0;  // padded rows: nu_i = 0
     G_llt_.compute(G_);
     if (G_llt_.info() != Eigen::Success) return false;
   }
@@ -724,25 +758,31 @@ bool MpcQpSolver<NX, NU>::factorize() {
 // ---- Newton step for the current right-hand side ----------------------------
 template <int NX, int NU>
 void MpcQpSolver<NX, NU>::solve_newton() {
+  constexpr bool kSmallNu = NU != Eigen::Dynamic && NU <= 4;
   const int passes = nt_ > 0 ? 2 : 1;
   nup_.setZero();
   for (int pass = 0; pass < passes; ++pass) {
     // Backward: p_N = g_N + C' nu; p_k = g_x + A' (P c + p) + K' g_u.
     seg_x(pvec_, n_) = seg_x(gx_, n_);
-    if (nt_ > 0) seg_x(pvec_, n_).noalias() += C_.transpose() * nup_;
+    if (nt_ > 0) seg_x(pvec_, n_).noalias() += C_.transpose().lazyProduct(nup_);
     for (int k = n_ - 1; k >= 0; --k) {
       tx_ = seg_x(pvec_, k + 1);
-      tx_.noalias() += P_[k + 1] * seg_x(rdyn_, k);
+      tx_.noalias() += P_[k + 1].lazyProduct(seg_x(rdyn_, k));
       tu_ = seg_u(gu_, k);
-      tu_.noalias() += B_[k].transpose() * tx_;
+      tu_.noalias() += B_[k].transpose().lazyProduct(tx_);
       auto kk = seg_u(kvec_, k);
-      kk = -tu_;
-      Re_llt_[k].solveInPlace(kk);
+      if constexpr (kSmallNu) {
+        kk = -tu_;
+        chol_solve(Re_llt_[k].matrixLLT(), kk);
+      } else {
+        kk = -tu_;
+        Re_llt_[k].solveInPlace(kk);
+      }
       if (k >= 1) {
         auto p = seg_x(pvec_, k);
         p = seg_x(gx_, k);
-        p.noalias() += A_[k].transpose() * tx_;
-        p.noalias() += K_[k].transpose() * tu_;
+        p.noalias() += A_[k].transpose().lazyProduct(tx_);
+        p.noalias() += K_[k].transpose().lazyProduct(tu_);
       }
     }
     // Forward: du = K dx + k; dx+ = A dx + B du + c; pi+ = P dx + p.
@@ -750,18 +790,18 @@ void MpcQpSolver<NX, NU>::solve_newton() {
     for (int k = 0; k < n_; ++k) {
       auto du = seg_u(du_, k);
       du = seg_u(kvec_, k);
-      du.noalias() += K_[k] * seg_x(dx_, k);
+      du.noalias() += K_[k].lazyProduct(seg_x(dx_, k));
       auto dxn = seg_x(dx_, k + 1);
       dxn = seg_x(rdyn_, k);
-      dxn.noalias() += A_[k] * seg_x(dx_, k);
-      dxn.noalias() += B_[k] * du;
+      dxn.noalias() += A_[k].lazyProduct(seg_x(dx_, k));
+      dxn.noalias() += B_[k].lazyProduct(du);
       auto pn = seg_x(pip_, k + 1);
       pn = seg_x(pvec_, k + 1);
-      pn.noalias() += P_[k + 1] * dxn;
+      pn.noalias() += P_[k + 1].lazyProduct(dxn);
     }
     if (nt_ > 0 && pass == 0) {
       // C (dx_N^0 - G nu) = rterm  ->  nu = G^{-1} (C dx_N^0 - rterm).
-      nu_rhs_.noalias() = C_ * seg_x(dx_, n_);
+      nu_rhs_.noalias() = C_.lazyProduct(seg_x(dx_, n_));
       nu_rhs_ -= rterm_;
       nup_ = G_llt_.solve(nu_rhs_);
     }

@@ -710,3 +710,45 @@ TEST(MpcQp, StatusNamesAndReport) {
 }
 
 }  // namespace
+
+namespace {
+template <int NX, int NU>
+void fixed_matches_dense(int N, int nt) {
+  int inaccurate = 0;
+  for (unsigned seed = 1; seed <= 3; ++seed) {
+    Mpc p = random_mpc(N, NX, NU, nt, 1000u + seed, true, seed == 2);
+    if (nt == NX) {  // full terminal state: a well-conditioned C (as in TBVP)
+      const VectorXd xN = p.C.fullPivLu().solve(p.d);
+      p.C = MatrixXd::Identity(NX, NX);
+      p.d = xN;
+    }
+    MpcQpSolver<NX, NU> s;
+    MpcQpOptions opt;
+    opt.presolve_check = false;
+    opt.max_iterations = 200;
+    load(p, s, opt);
+    const auto& sum = s.solve();
+    VectorXd z;
+    const double fref = dense_solve(dense(p), z);
+    if (sum.status == SolveStatus::kSolvedInaccurate) {
+      // Known weakness (see report): narrow random tubes with a full terminal
+      // state can stall near a 1e-6 dual residual; the objective still holds.
+      EXPECT_LE(sum.dual_residual, 1e-5) << sum.BriefReport();
+      EXPECT_NEAR(sum.objective, fref, 1e-6 * (1.0 + std::abs(fref)));
+      ++inaccurate;
+      continue;
+    }
+    ASSERT_EQ(sum.status, SolveStatus::kSolved) << sum.BriefReport();
+    EXPECT_NEAR(sum.objective, fref, 1e-7 * (1.0 + std::abs(fref)));
+    expect_kkt(p, s, 1e-7);
+  }
+  EXPECT_LE(inaccurate, 1);
+}
+
+TEST(MpcQp, FixedSizeInstantiationsMatchDenseReference) {
+  fixed_matches_dense<3, 1>(25, 3);
+  fixed_matches_dense<3, 1>(25, 1);
+  fixed_matches_dense<9, 3>(12, 9);
+  fixed_matches_dense<9, 3>(12, 0);
+}
+}  // namespace

@@ -175,7 +175,7 @@ class MpcQpSolver {
   [[nodiscard]] StateVec state_upper_multiplier(int k) const;
   [[nodiscard]] InputVec input_lower_multiplier(int k) const;
   [[nodiscard]] InputVec input_upper_multiplier(int k) const;
-  [[nodiscard]] const VecT& terminal_multiplier() const noexcept { return tnu_; }
+  [[nodiscard]] VecT terminal_multiplier() const { return tnu_.head(nt_); }
   /// Objective of the header's convention at the current iterate.
   [[nodiscard]] double objective() const;
   /// Number of decision variables (N nu + N nx) and of finite bound rows plus
@@ -249,29 +249,31 @@ class MpcQpSolver {
   std::vector<StateVec> c_, q_;
   std::vector<InputVec> r_;
   StateVec x0_;
-  MatTX C_;
-  VecT d_;
+  // Terminal rows padded with zero rows to nx (fixed-size arithmetic; the
+  // padded multipliers stay 0).
+  MatXX C_;
+  StateVec d_;
   Boxes bx_, bu_;
 
   // iterates (flat: stage-major)
   Eigen::VectorXd x_, u_, pi_;
-  VecT tnu_;
+  StateVec tnu_;
 
   // residuals and Newton workspace
   Eigen::VectorXd rdyn_, rx_, ru_;  // dynamics defect, stationarity (x, u)
-  VecT rterm_;
+  StateVec rterm_;
   Eigen::VectorXd dx_, du_, pip_;  // steps and new costates
-  VecT nup_;
+  StateVec nup_;
   std::vector<MatXX> P_;
   std::vector<MatUX> K_;
   std::vector<Eigen::LLT<MatUU>> Re_llt_;
   Eigen::VectorXd pvec_, kvec_;  // linear Riccati terms (flat)
   Eigen::VectorXd gx_, gu_;      // Newton gradient (flat)
-  MatXT W_, Wtmp_;
-  MatUT BW_;
-  MatTT G_;
-  Eigen::LLT<MatTT> G_llt_;
-  VecT nu_rhs_;
+  MatXX W_, Wtmp_;
+  MatUX BW_, RBW_;
+  MatXX G_;
+  Eigen::LLT<MatXX> G_llt_;
+  StateVec nu_rhs_;
   // temporaries
   MatXX AtP_, He_;
   MatUX BtP_, Ge_;
