@@ -145,6 +145,16 @@ void MpcQpSolver<NX, NU>::setup(const MpcQpDims& dims, const MpcQpOptions& optio
   const MatXX I = MatXX::Identity(nx_, nx_);
   A_.assign(N, I);
   B_.assign(N, MatXU::Zero(nx_, nu_));
+  a_nz_.assign(static_cast<std::size_t>(N) * nx_ * nx_, Nz{0, 0, 0.0});
+  b_nz_.assign(static_cast<std::size_t>(N) * nx_ * nu_, Nz{0, 0, 0.0});
+  a_cnt_.assign(N, 0);
+  b_cnt_.assign(N, 0);
+  sparse_.assign(N, 0);
+  PA_ = MatXX::Zero(nx_, nx_);
+  Yt_ = MatXX::Zero(nx_, nx_);
+  Wt_ = MatXX::Zero(nx_, nx_);
+  PB_ = MatXU::Zero(nx_, nu_);
+  WtB_ = MatXU::Zero(nx_, nu_);
   c_.assign(N, StateVec::Zero(nx_));
   Q_.assign(N + 1, MatXX::Zero(nx_, nx_));
   R_.assign(N + 1, MatUU::Zero(nu_, nu_));
@@ -232,6 +242,19 @@ void MpcQpSolver<NX, NU>::set_dynamics(int k, const MatXX& A, const MatXU& B, co
   if (c.size() != nx_ || !all_finite(c)) throw InputError(stage_field("c", k), "must be finite");
   A_[k] = A;
   B_[k] = B;
+  // Record the nonzeros; the sparse products pay off below half density.
+  int na = 0, nb = 0;
+  Nz* an = a_nz_.data() + static_cast<std::size_t>(k) * nx_ * nx_;
+  Nz* bn = b_nz_.data() + static_cast<std::size_t>(k) * nx_ * nu_;
+  for (int j = 0; j < nx_; ++j)
+    for (int i = 0; i < nx_; ++i)
+      if (A(i, j) != 0.0) an[na++] = Nz{i, j, A(i, j)};
+  for (int j = 0; j < nu_; ++j)
+    for (int i = 0; i < nx_; ++i)
+      if (B(i, j) != 0.0) bn[nb++] = Nz{i, j, B(i, j)};
+  a_cnt_[k] = na;
+  b_cnt_[k] = nb;
+  sparse_[k] = 2 * na <= nx_ * nx_ ? 1 : 0;
   c_[k] = c;
 }
 
@@ -701,13 +724,27 @@ bool MpcQpSolver<NX, NU>::factorize() {
   }
   for (int k = n_ - 1; k >= 0; --k) {
     const MatXX& P = P_[k + 1];
-    BtP_.noalias() = B_[k].transpose().lazyProduct(P);
+    const bool sp = sparse_[k] != 0;
+    const Nz* an = a_nz_.data() + static_cast<std::size_t>(k) * nx_ * nx_;
+    const Nz* bn = b_nz_.data() + static_cast<std::size_t>(k) * nx_ * nu_;
+    const int na = a_cnt_[k], nb = b_cnt_[k];
     Re_ = R_[k];
-    Re_.noalias() += BtP_.lazyProduct(B_[k]);
+    Ge_ = S_[k];
+    if (sp) {
+      // Column operations only: PB = P B, B'P = (PB)' (P symmetric), then
+      // Re += (B'P) B and Ge += (B'P) A over the nonzeros of B and A.
+      PB_.setZero();
+      for (int t = 0; t < nb; ++t) PB_.col(bn[t].j) += bn[t].v * P.col(bn[t].i);
+      BtP_ = PB_.transpose();
+      for (int t = 0; t < nb; ++t) Re_.col(bn[t].j) += bn[t].v * BtP_.col(bn[t].i);
+      for (int t = 0; t < na; ++t) Ge_.col(an[t].j) += an[t].v * BtP_.col(an[t].i);
+    } else {
+      BtP_.noalias() = B_[k].transpose().lazyProduct(P);
+      Re_.noalias() += BtP_.lazyProduct(B_[k]);
+      Ge_.noalias() += BtP_.lazyProduct(A_[k]);
+    }
     Re_.diagonal() += seg_u(bu_.dl, k) + seg_u(bu_.du, k);
     Re_.diagonal().array() += options_.regularization;
-    Ge_ = S_[k];
-    Ge_.noalias() += BtP_.lazyProduct(A_[k]);
     Re_llt_[k].compute(Re_);
     if (Re_llt_[k].info() != Eigen::Success) return false;
     if constexpr (kSmallNu) {
@@ -722,8 +759,18 @@ bool MpcQpSolver<NX, NU>::factorize() {
     }
     if (nt_ > 0) {
       // G += (B'W)' Re^{-1} (B'W);  W <- A'W + K'(B'W)
-      BW_.noalias() = B_[k].transpose().lazyProduct(W_);
-      Wtmp_.noalias() = A_[k].transpose().lazyProduct(W_);
+      if (sp) {
+        Wt_ = W_.transpose();
+        WtB_.setZero();
+        for (int t = 0; t < nb; ++t) WtB_.col(bn[t].j) += bn[t].v * Wt_.col(bn[t].i);
+        BW_ = WtB_.transpose();
+        PA_.setZero();  // W' A
+        for (int t = 0; t < na; ++t) PA_.col(an[t].j) += an[t].v * Wt_.col(an[t].i);
+        Wtmp_ = PA_.transpose();
+      } else {
+        BW_.noalias() = B_[k].transpose().lazyProduct(W_);
+        Wtmp_.noalias() = A_[k].transpose().lazyProduct(W_);
+      }
       Wtmp_.noalias() += K_[k].transpose().lazyProduct(BW_);
       RBW_ = BW_;
       if constexpr (kSmallNu) {
@@ -736,9 +783,17 @@ bool MpcQpSolver<NX, NU>::factorize() {
     }
     if (k >= 1) {
       MatXX& Pk = P_[k];
-      AtP_.noalias() = A_[k].transpose().lazyProduct(P);
       Pk = Q_[k];
-      Pk.noalias() += AtP_.lazyProduct(A_[k]);
+      if (sp) {
+        // A'PA = (PA)' A by column operations on PA and on Yt = (PA)'.
+        PA_.setZero();
+        for (int t = 0; t < na; ++t) PA_.col(an[t].j) += an[t].v * P.col(an[t].i);
+        Yt_ = PA_.transpose();
+        for (int t = 0; t < na; ++t) Pk.col(an[t].j) += an[t].v * Yt_.col(an[t].i);
+      } else {
+        AtP_.noalias() = A_[k].transpose().lazyProduct(P);
+        Pk.noalias() += AtP_.lazyProduct(A_[k]);
+      }
       Pk.noalias() += Ge_.transpose().lazyProduct(K_[k]);
       Pk.diagonal() += seg_x(bx_.dl, k) + seg_x(bx_.du, k);
       He_ = Pk.transpose();

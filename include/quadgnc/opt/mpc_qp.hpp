@@ -244,6 +244,17 @@ class MpcQpSolver {
   // data
   std::vector<MatXX> A_, Q_;
   std::vector<MatXU> B_;
+  // Nonzeros of A_k, B_k (stage-major, capacity nx*nx / nx*nu per stage) for
+  // the sparse products of the Riccati step when A_k is sparse.
+  struct Nz {
+    int i, j;
+    double v;
+  };
+  std::vector<Nz> a_nz_, b_nz_;
+  std::vector<int> a_cnt_, b_cnt_;
+  std::vector<char> sparse_;
+  MatXX PA_, Yt_, Wt_;
+  MatXU PB_, WtB_;
   std::vector<MatUU> R_;
   std::vector<MatUX> S_;
   std::vector<StateVec> c_, q_;
