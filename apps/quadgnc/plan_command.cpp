@@ -13,12 +13,7 @@ namespace quadgnc::cli {
 namespace {
 
 nlohmann::json polynomial_plan_json(const flight::FlightConfig& config) {
-  guidance::PolynomialGuidanceConfig pc;
-  pc.target_m = config.target.position_m;
-  pc.departure_time_s = config.target.departure_time_s;
-  pc.arrival_time_s = config.target.arrival_time_s;
-  pc.options = config.guidance.polynomial;
-  guidance::PolynomialGuidance g(pc);
+  guidance::PolynomialGuidance g(flight::polynomial_guidance_config(config));
   guidance::GuidanceInput in;
   in.t_s = config.target.departure_time_s;
   in.p_local = config.initial.position_m;

@@ -67,17 +67,20 @@ Eigen::Vector3d goal_position(const FlightConfig& config) {
   return config.initial.position_m;
 }
 
+guidance::PolynomialGuidanceConfig polynomial_guidance_config(const FlightConfig& config) {
+  guidance::PolynomialGuidanceConfig pc;
+  pc.target_m = config.target.position_m;
+  pc.departure_time_s = config.target.departure_time_s;
+  pc.arrival_time_s = config.target.arrival_time_s;
+  pc.options = config.guidance.polynomial;
+  pc.yaw_rad = config.target.yaw_rad;
+  return pc;
+}
+
 std::unique_ptr<guidance::Guidance> make_guidance(const FlightConfig& config) {
   switch (config.guidance.method) {
-    case GuidanceMethod::kPolynomial: {
-      guidance::PolynomialGuidanceConfig pc;
-      pc.target_m = config.target.position_m;
-      pc.departure_time_s = config.target.departure_time_s;
-      pc.arrival_time_s = config.target.arrival_time_s;
-      pc.options = config.guidance.polynomial;
-      pc.yaw_rad = config.target.yaw_rad;
-      return std::make_unique<guidance::PolynomialGuidance>(pc);
-    }
+    case GuidanceMethod::kPolynomial:
+      return std::make_unique<guidance::PolynomialGuidance>(polynomial_guidance_config(config));
     case GuidanceMethod::kTbvp:
     case GuidanceMethod::kTracking:
       return make_mpc_guidance(config);

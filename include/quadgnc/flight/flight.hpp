@@ -18,6 +18,7 @@
 #include "quadgnc/flight/flight_config.hpp"
 #include "quadgnc/guidance/guidance.hpp"
 #include "quadgnc/guidance/mpc_guidance.hpp"
+#include "quadgnc/guidance/polynomial_guidance.hpp"
 #include "quadgnc/model/vehicle_params.hpp"
 
 namespace quadgnc::flight {
@@ -84,6 +85,10 @@ using ProgressFn = std::function<void(double t_s, double duration_s, int solves)
 
 /// TBVP or tracking guidance for the config (mpc_factory.cpp).
 [[nodiscard]] std::unique_ptr<guidance::Guidance> make_mpc_guidance(const FlightConfig& config);
+
+/// The polynomial guidance settings of a config.
+[[nodiscard]] guidance::PolynomialGuidanceConfig polynomial_guidance_config(
+    const FlightConfig& config);
 
 /// The TBVP / tracking guidance settings of a config (preset, then explicit keys).
 [[nodiscard]] guidance::MpcGuidanceConfig mpc_guidance_config(const FlightConfig& config);
