@@ -180,8 +180,11 @@ void MpcQpSolver<NX, NU>::setup(const MpcQpDims& dims, const MpcQpOptions& optio
   nup_ = StateVec::Zero(nx_);
   P_.assign(N + 1, MatXX::Zero(nx_, nx_));
   K_.assign(N, MatUX::Zero(nu_, nx_));
-  Re_llt_.assign(N, Eigen::LLT<MatUU>(nu_));
-  for (auto& llt : Re_llt_) llt.compute(MatUU::Identity(nu_, nu_));
+  // Built in place from a matrix (never copied from a default-constructed
+  // LLT, whose status field Eigen leaves uninitialised).
+  Re_llt_.clear();
+  Re_llt_.reserve(static_cast<std::size_t>(N));
+  for (int k = 0; k < N; ++k) Re_llt_.emplace_back(MatUU::Identity(nu_, nu_));
   pvec_.setZero((N + 1) * nx_);
   kvec_.setZero(N * nu_);
   gx_.setZero((N + 1) * nx_);
@@ -191,7 +194,6 @@ void MpcQpSolver<NX, NU>::setup(const MpcQpDims& dims, const MpcQpOptions& optio
   BW_ = MatUX::Zero(nu_, nx_);
   RBW_ = MatUX::Zero(nu_, nx_);
   G_ = MatXX::Zero(nx_, nx_);
-  G_llt_ = Eigen::LLT<MatXX>(nx_);
   G_llt_.compute(MatXX::Identity(nx_, nx_));
   nu_rhs_ = StateVec::Zero(nx_);
   AtP_ = MatXX::Zero(nx_, nx_);
