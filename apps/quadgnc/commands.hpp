@@ -12,6 +12,7 @@ namespace quadgnc::cli {
 void add_simulate_command(CLI::App& app);
 void add_run_command(CLI::App& app);
 void add_plan_command(CLI::App& app);
+void add_compare_command(CLI::App& app);
 void add_bench_command(CLI::App& app);
 
 /// Writes log.csv and summary.json of a flight into out_dir.

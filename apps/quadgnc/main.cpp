@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
 
   quadgnc::cli::add_run_command(app);
   quadgnc::cli::add_plan_command(app);
+  quadgnc::cli::add_compare_command(app);
   quadgnc::cli::add_simulate_command(app);
   quadgnc::cli::add_bench_command(app);
 

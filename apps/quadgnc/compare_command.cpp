@@ -1,0 +1,36 @@
+#include <iostream>
+
+#include "commands.hpp"
+#include "quadgnc/app/compare.hpp"
+#include "quadgnc/app/scenario.hpp"
+
+namespace quadgnc::cli {
+
+void add_compare_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "compare", "Fly the same move with polynomial, TBVP and tracking guidance; one table");
+  auto scenario = std::make_shared<std::string>();
+  auto out = std::make_shared<std::string>();
+  auto as_json = std::make_shared<bool>(false);
+  cmd->add_option("scenario", *scenario, "Scenario file (TOML) with a [target]")->required();
+  cmd->add_option("--out", *out,
+                  "Also write each flight's log.csv and summary.json under DIR/<method>/");
+  cmd->add_flag("--json", *as_json, "Print the table as JSON");
+  cmd->callback([scenario, out, as_json] {
+    const flight::FlightConfig base = app::load_scenario(*scenario);
+    std::vector<app::CompareRow> rows;
+    for (const flight::FlightConfig& c : app::compare_configs(base)) {
+      const flight::FlightResult r = flight::fly(c);
+      rows.push_back({r.summary.method, r.summary});
+      if (!out->empty()) write_run_outputs(r, c, *out + "/" + r.summary.method);
+    }
+    if (*as_json) {
+      std::cout << app::compare_json(base.name, rows).dump(2) << "\n";
+    } else {
+      std::cout << base.name << ": the same move, three guidance laws\n"
+                << app::compare_table(rows);
+    }
+  });
+}
+
+}  // namespace quadgnc::cli

@@ -1,0 +1,90 @@
+#include "quadgnc/app/compare.hpp"
+
+#include <fmt/format.h>
+
+#include "quadgnc/error.hpp"
+
+namespace quadgnc::app {
+
+std::vector<flight::FlightConfig> compare_configs(const flight::FlightConfig& base) {
+  if (!base.target.given) {
+    throw InputError("target.position_m", "compare needs a [target] to fly to");
+  }
+  using flight::GuidanceMethod;
+  std::vector<flight::FlightConfig> out;
+
+  flight::FlightConfig poly = base;
+  poly.guidance.method = GuidanceMethod::kPolynomial;
+  poly.name = base.name + "/polynomial";
+  out.push_back(poly);
+
+  flight::FlightConfig tbvp = base;
+  tbvp.name = base.name + "/tbvp";
+  if (base.guidance.method != GuidanceMethod::kTbvp) {
+    tbvp.guidance.method = GuidanceMethod::kTbvp;
+    tbvp.guidance.mpc = flight::MpcSettings{};
+    tbvp.guidance.mpc.preset = "thesis-tbvp";
+  }
+  out.push_back(tbvp);
+
+  flight::FlightConfig track = base;
+  track.name = base.name + "/tracking";
+  if (base.guidance.method != GuidanceMethod::kTracking) {
+    track.guidance.method = GuidanceMethod::kTracking;
+    track.guidance.mpc = flight::MpcSettings{};
+    track.guidance.mpc.preset = "thesis-tracking";
+    track.guidance.mpc.rho = 100.0;
+    track.guidance.mpc.gamma = 1.0;
+    track.guidance.mpc.gamma_a = 1.0;
+    track.guidance.mpc.horizon = 150;
+    track.guidance.reference = flight::ReferenceSettings{};
+    track.guidance.reference.type = "step";
+    track.guidance.reference.step_time_s = base.target.departure_time_s;
+    track.guidance.reference.step_position_m = base.target.position_m;
+  }
+  out.push_back(track);
+  return out;
+}
+
+std::string compare_table(const std::vector<CompareRow>& rows) {
+  std::string t = fmt::format("{:<11} {:>10} {:>9} {:>9} {:>9} {:>10} {:>10} {:>10} {:>9}\n",
+                              "method", "to 5 cm s", "tilt deg", "thrust N", "rotor N", "bound exc",
+                              "solve med", "solve max", "fallback");
+  t += fmt::format("{:<11} {:>10} {:>9} {:>9} {:>9} {:>10} {:>10} {:>10} {:>9}\n", "", "", "", "",
+                   "", "", "us", "us", "");
+  for (const auto& r : rows) {
+    const auto& s = r.summary;
+    const std::string arrive =
+        s.time_to_target_s < 0.0 ? std::string("never") : fmt::format("{:.1f}", s.time_to_target_s);
+    t += fmt::format(
+        "{:<11} {:>10} {:>9.2f} {:>9.2f} {:>9.2f} {:>10.3g} {:>10.1f} {:>10.1f} {:>9}\n", r.method,
+        arrive, s.max_tilt_deg, s.max_thrust_N, s.max_rotor_force_N, s.max_bound_violation,
+        s.solve_time.median_us, s.solve_time.max_us, s.fallbacks);
+  }
+  return t;
+}
+
+nlohmann::json compare_json(const std::string& scenario, const std::vector<CompareRow>& rows) {
+  nlohmann::json j;
+  j["scenario"] = scenario;
+  j["methods"] = nlohmann::json::array();
+  for (const auto& r : rows) {
+    const auto& s = r.summary;
+    j["methods"].push_back(
+        {{"method", r.method},
+         {"time_to_target_s",
+          s.time_to_target_s < 0.0 ? nlohmann::json(nullptr) : nlohmann::json(s.time_to_target_s)},
+         {"final_position_error_m", s.final_position_error_m},
+         {"max_tilt_deg", s.max_tilt_deg},
+         {"max_thrust_n", s.max_thrust_N},
+         {"max_rotor_force_n", s.max_rotor_force_N},
+         {"max_bound_violation", s.max_bound_violation},
+         {"solve_time_us", {{"median", s.solve_time.median_us}, {"max", s.solve_time.max_us}}},
+         {"infeasible_solves", s.infeasible_solves},
+         {"fallbacks", s.fallbacks},
+         {"status", s.status}});
+  }
+  return j;
+}
+
+}  // namespace quadgnc::app
