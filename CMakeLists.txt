@@ -13,7 +13,14 @@ endif()
 option(QUADGNC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(QUADGNC_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(QUADGNC_BUILD_BENCH "Build the Google Benchmark targets" ON)
-option(QUADGNC_BUILD_PYTHON "Build the pybind11 module" OFF)
+# Python bindings: on by default when pybind11 (Debian pybind11-dev) is found,
+# against the system interpreter.
+if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python_EXECUTABLE /usr/bin/python3)
+endif()
+set(PYBIND11_FINDPYTHON ON)
+find_package(pybind11 CONFIG QUIET)
+option(QUADGNC_BUILD_PYTHON "Build the pybind11 module" ${pybind11_FOUND})
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(tomlplusplus REQUIRED)
@@ -36,6 +43,11 @@ quadgnc_layer(guidance DEPS opt model math)
 quadgnc_layer(flight   DEPS guidance control nav sim opt model math)
 quadgnc_layer(app      DEPS flight guidance control nav sim opt model math
                        EXTERNAL tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json fmt::fmt)
+# The flight report (src/app/report.cpp) inlines this plotly.min.js into
+# report.html at run time (scripts/install-deps.sh: npm ci in report/).
+set(QUADGNC_PLOTLY_JS "${PROJECT_SOURCE_DIR}/report/node_modules/plotly.js-dist-min/plotly.min.js"
+    CACHE FILEPATH "plotly.min.js embedded into report.html")
+target_compile_definitions(quadgnc_app PRIVATE QUADGNC_PLOTLY_JS="${QUADGNC_PLOTLY_JS}")
 
 # The umbrella library users link against.
 add_library(quadgnc INTERFACE)

@@ -1,13 +1,15 @@
 #!/usr/bin/env bash
-# Installs, from Debian's packages only, what quadgnc needs to build, test and
-# report. Idempotent: does nothing when everything is already there.
+# Installs, from Debian's packages, what quadgnc needs to build, test and
+# report, and plotly.js for the flight report from npm (report/package-lock.json,
+# `npm ci`). Idempotent: does nothing when everything is already there.
 set -euo pipefail
 
 packages=(
   build-essential cmake git pkg-config
   libeigen3-dev libtomlplusplus-dev libcli11-dev nlohmann-json3-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  python3 python3-dev python3-numpy python3-pytest pybind11-dev
+  python3 python3-dev python3-numpy python3-pytest python3-matplotlib pybind11-dev
+  chromium
 )
 
 missing=()
@@ -17,7 +19,19 @@ for p in "${packages[@]}"; do
   fi
 done
 
+# node and npm for plotly.js (report/), from Debian only if not already there.
+if ! command -v npm >/dev/null 2>&1; then missing+=(nodejs npm); fi
+
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+install_plotly() {
+  if [ ! -s "$root/report/node_modules/plotly.js-dist-min/plotly.min.js" ]; then
+    echo "quadgnc: npm ci in report/ (plotly.js for report.html)"
+    (cd "$root/report" && npm ci --no-audit --no-fund --loglevel=error)
+  fi
+}
+
 if [ ${#missing[@]} -eq 0 ]; then
+  install_plotly
   exit 0
 fi
 
@@ -27,3 +41,4 @@ if [ "$(id -u)" -ne 0 ]; then sudo_cmd=(sudo); fi
 export DEBIAN_FRONTEND=noninteractive
 "${sudo_cmd[@]}" apt-get update -qq
 "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
+install_plotly

@@ -9,6 +9,7 @@
 
 #include "commands.hpp"
 #include "quadgnc/app/flight_output.hpp"
+#include "quadgnc/app/report.hpp"
 #include "quadgnc/app/scenario.hpp"
 #include "quadgnc/error.hpp"
 #include "quadgnc/flight/flight.hpp"
@@ -58,8 +59,8 @@ void write_run_outputs(const flight::FlightResult& result, const flight::FlightC
 }
 
 void add_run_command(CLI::App& app) {
-  auto* cmd =
-      app.add_subcommand("run", "Fly a scenario closed loop; write log.csv and summary.json");
+  auto* cmd = app.add_subcommand(
+      "run", "Fly a scenario closed loop; write log.csv, summary.json and report.html");
   auto scenario = std::make_shared<std::string>();
   auto out = std::make_shared<std::string>("out");
   auto quiet = std::make_shared<bool>(false);
@@ -74,9 +75,11 @@ void add_run_command(CLI::App& app) {
       result = flight::fly(config, [&](double t, double d, int s) { progress(t, d, s); });
     }
     write_run_outputs(result, config, *out);
+    app::write_report(*out + "/report.html", config, result);
     if (!*quiet) {
       std::cout << app::human_summary(result);
-      std::cout << "  wrote " << *out << "/log.csv, " << *out << "/summary.json\n";
+      std::cout << "  wrote " << *out << "/log.csv, " << *out << "/summary.json, " << *out
+                << "/report.html\n";
     }
   });
 }

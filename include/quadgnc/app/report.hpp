@@ -1,0 +1,51 @@
+#pragma once
+// The flight report: one self-contained HTML file (report.html) that opens
+// offline in any browser. It holds the thesis's figures for one flight
+// (chapter 7 style), drawn with plotly.js embedded into the file:
+//
+//   - position, velocity, acceleration per axis (x north, y west, z up,
+//     local frame) against the guidance reference, with the guidance bounds
+//     (guidance.bounds) drawn as dashed lines where they are finite;
+//   - roll and pitch (thesis eq. 5.12 convention) against their references
+//     with +-tilt_max, and the tilt angle;
+//   - total thrust with the controller envelope [thrust_min, thrust_max] and
+//     the vehicle maximum n * rotor_force_max;
+//   - the three body torques; the rotor forces with [rotor_force_min,
+//     rotor_force_max];
+//   - the guidance solve time per step, with the sample time Ts (and the
+//     solver budget, if any) as the real-time limit;
+//   - a rotatable 3D view of the flown trajectory, the reference and the
+//     target.
+//
+// The data goes into the page as JSON; the page's script writes, once every
+// plot is drawn, a status line read back from the plotted traces:
+//   <pre id="check">points=141 final=10.000,10.000,10.000 errors=0 plots=10</pre>
+// (points and final position of the 3D flown trajectory, window.onerror
+// count, number of plots drawn), which the browser test compares with
+// log.csv / summary.json.
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "quadgnc/flight/flight.hpp"
+#include "quadgnc/flight/flight_config.hpp"
+
+namespace quadgnc::app {
+
+/// The plotly.min.js the report embeds: $QUADGNC_PLOTLY_JS if set, else the
+/// path fixed at configure time (CMake QUADGNC_PLOTLY_JS, default
+/// report/node_modules/plotly.js-dist-min/plotly.min.js, installed by
+/// scripts/install-deps.sh with `npm ci`).
+[[nodiscard]] std::string default_plotly_js_path();
+
+/// The data the report plots (series per sample, bounds with null for
+/// infinite, limits, target, summary).
+[[nodiscard]] nlohmann::json report_data(const flight::FlightConfig& config,
+                                         const flight::FlightResult& result);
+
+/// Writes the report. Throws InputError("report", ...) naming the missing
+/// plotly.min.js, and InputError("--out", ...) if the file cannot be written.
+void write_report(const std::string& path, const flight::FlightConfig& config,
+                  const flight::FlightResult& result,
+                  const std::string& plotly_js_path = default_plotly_js_path());
+
+}  // namespace quadgnc::app

@@ -1,0 +1,1 @@
+# Python bindings (pybind11): filled in by python/quadgnc_module.cpp.
