@@ -101,6 +101,7 @@ bool MpcGuidance::solve_tbvp(const GuidanceInput& in, GuidanceStep& step) {
   // Fig. 6.6: grow the horizon until feasible or the documented limit.
   for (int grown = n + config_.horizon_growth; grown <= config_.max_horizon;
        grown += config_.horizon_growth) {
+    if (config_.update_budget_us > 0.0 && step.solve_time_us > config_.update_budget_us) break;
     if (solve_once(grown, false, step)) {
       arrival_s_ = in.t_s + grown * f_.Ts_s;
       step.status = GuidanceStatus::kHorizonGrown;

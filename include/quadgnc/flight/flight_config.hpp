@@ -50,6 +50,7 @@ struct MpcSettings {
   bool soft_bounds = false;           ///< penalise instead of forbid state bounds
   int horizon_growth = 10;            ///< TBVP: stages added per infeasible retry
   int max_horizon = 600;              ///< TBVP: never grow beyond this
+  double update_budget_us = 50000.0;  ///< TBVP: stop growing after this much solve time
   double solver_time_limit_us = 0.0;  ///< 0 = no budget
   int solver_max_iterations = 60;
 };

@@ -65,6 +65,9 @@ struct MpcGuidanceConfig {
   /// TBVP: in the last `freeze_horizon` samples before arrival the last plan
   /// is flown to its end instead of re-planned (0 = re-plan to the end).
   int freeze_horizon = 10;
+  /// TBVP: stop growing the horizon once the solves of one update have taken
+  /// this long (us; 0 = no budget): the sample is only Ts long.
+  double update_budget_us = 50000.0;
 };
 
 class MpcGuidance final : public Guidance {
