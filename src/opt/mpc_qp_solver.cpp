@@ -721,6 +721,7 @@ bool MpcQpSolver<NX, NU>::factorize() {
   P_[n_] = Q_[n_];
   P_[n_].diagonal() += seg_x(bx_.dl, n_) + seg_x(bx_.du, n_);
   if (nt_ > 0) {
+    P_[n_].noalias() += term_penalty_ * C_.transpose().lazyProduct(C_);
     W_ = C_.transpose();
     G_.setZero();
   }
@@ -816,12 +817,21 @@ bool MpcQpSolver<NX, NU>::factorize() {
 template <int NX, int NU>
 void MpcQpSolver<NX, NU>::solve_newton() {
   constexpr bool kSmallNu = NU != Eigen::Dynamic && NU <= 4;
-  const int passes = nt_ > 0 ? 2 : 1;
+  // Terminal rows: pass 0 gives dx_N^0, nu = G^{-1} (C dx_N^0 - rterm), pass 1
+  // folds nu in. When G is ill-conditioned (bounds nearly active, singular
+  // input cost) the computed nu misses C dx_N = rterm; iterative refinement
+  // nu += G^{-1} (C dx_N - rterm) with one more pass each, while it helps.
+  constexpr int kMaxRefine = 4;
+  const int passes = nt_ > 0 ? 2 + kMaxRefine : 1;
   nup_.setZero();
+  double err_prev = kInf;
   for (int pass = 0; pass < passes; ++pass) {
     // Backward: p_N = g_N + C' nu; p_k = g_x + A' (P c + p) + K' g_u.
     seg_x(pvec_, n_) = seg_x(gx_, n_);
-    if (nt_ > 0) seg_x(pvec_, n_).noalias() += C_.transpose().lazyProduct(nup_);
+    if (nt_ > 0) {
+      nu_rhs_ = nup_ - term_penalty_ * rterm_;
+      seg_x(pvec_, n_).noalias() += C_.transpose().lazyProduct(nu_rhs_);
+    }
     for (int k = n_ - 1; k >= 0; --k) {
       tx_ = seg_x(pvec_, k + 1);
       tx_.noalias() += P_[k + 1].lazyProduct(seg_x(rdyn_, k));
@@ -856,12 +866,19 @@ void MpcQpSolver<NX, NU>::solve_newton() {
       pn = seg_x(pvec_, k + 1);
       pn.noalias() += P_[k + 1].lazyProduct(dxn);
     }
-    if (nt_ > 0 && pass == 0) {
-      // C (dx_N^0 - G nu) = rterm  ->  nu = G^{-1} (C dx_N^0 - rterm).
-      nu_rhs_.noalias() = C_.lazyProduct(seg_x(dx_, n_));
-      nu_rhs_ -= rterm_;
-      nup_ = G_llt_.solve(nu_rhs_);
+    if (nt_ == 0) break;
+    // C (dx_N - G dnu) = rterm  ->  dnu = G^{-1} (C dx_N - rterm).
+    nu_rhs_.noalias() = C_.lazyProduct(seg_x(dx_, n_));
+    nu_rhs_ -= rterm_;
+    if (pass >= 1) {
+      const double err = nu_rhs_.template lpNorm<Eigen::Infinity>();
+      const double target =
+          1e-3 * options_.tol_primal + 1e-14 * (1.0 + rterm_.template lpNorm<Eigen::Infinity>());
+      if (err <= target || err > 0.5 * err_prev) break;
+      err_prev = err;
     }
+    if (pass + 1 >= passes) break;
+    nup_ += G_llt_.solve(nu_rhs_);
   }
 }
 
@@ -1040,6 +1057,18 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
     return summary_;
   }
 
+  // Penalty rho_t/2 |C dx_N - rterm|^2 added to every Newton system: zero on
+  // the constraint, so the step and nu are unchanged, but it gives the
+  // Riccati recursion curvature along the terminal rows (a singular input
+  // cost otherwise leaves Re ~ regularisation and G near singular).
+  // rho_t is the Hessian scale (largest diagonal of Q_k, R_k), at least 1.
+  term_penalty_ = 1.0;
+  if (nt_ > 0) {
+    for (int k = 0; k <= n_; ++k) {
+      term_penalty_ = std::max(term_penalty_, Q_[k].diagonal().cwiseAbs().maxCoeff());
+      if (k < n_) term_penalty_ = std::max(term_penalty_, R_[k].diagonal().cwiseAbs().maxCoeff());
+    }
+  }
   initialize(warm_shift);
   const int m = std::max(1, complementarity_count());
   const double tau = options_.fraction_to_boundary;

@@ -292,6 +292,7 @@ class MpcQpSolver {
   StateVec tx_, tx2_;
   InputVec tu_;
   double lin_scale_ = 1.0;
+  double term_penalty_ = 0.0;
 };
 
 extern template class MpcQpSolver<3, 1>;
