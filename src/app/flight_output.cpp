@@ -82,6 +82,8 @@ nlohmann::json summary_json(const flight::FlightResult& result) {
   j["steps"] = s.steps;
   j["final_position_error_m"] = s.final_position_error_m;
   j["max_tilt_deg"] = s.max_tilt_deg;
+  j["max_abs_roll_deg"] = s.max_abs_roll_deg;
+  j["max_abs_pitch_deg"] = s.max_abs_pitch_deg;
   j["max_thrust_n"] = s.max_thrust_N;
   j["max_rotor_force_n"] = s.max_rotor_force_N;
   j["min_altitude_m"] = s.min_altitude_m;
@@ -113,8 +115,10 @@ std::string human_summary(const flight::FlightResult& result) {
   if (s.time_to_target_s >= 0.0)
     out += fmt::format(", within 5 cm from t = {:.1f} s", s.time_to_target_s);
   out += "\n";
-  out += fmt::format("  peak tilt {:.2f} deg, peak thrust {:.2f} N, peak rotor force {:.2f} N\n",
-                     s.max_tilt_deg, s.max_thrust_N, s.max_rotor_force_N);
+  out += fmt::format(
+      "  peak tilt {:.2f} deg (roll {:.2f}, pitch {:.2f}), peak thrust {:.2f} N, peak rotor force "
+      "{:.2f} N\n",
+      s.max_tilt_deg, s.max_abs_roll_deg, s.max_abs_pitch_deg, s.max_thrust_N, s.max_rotor_force_N);
   out += fmt::format("  max bound violation {:.3g}, saturation {:.3f} s, min altitude {:.3f} m\n",
                      s.max_bound_violation, s.saturation_time_s, s.min_altitude_m);
   out += fmt::format(

@@ -185,6 +185,8 @@ FlightResult fly(const FlightConfig& config, const ProgressFn& progress) {
         std::max(S.max_plan_violation, plan_step_violation(bounds, step.a_cmd_local, a_cmd_prev));
     a_cmd_prev = step.a_cmd_local;
     sq_tracking += (rec.p_local - rec.p_ref_local).squaredNorm();
+    S.max_abs_roll_deg = std::max(S.max_abs_roll_deg, std::abs(rec.roll_deg));
+    S.max_abs_pitch_deg = std::max(S.max_abs_pitch_deg, std::abs(rec.pitch_deg));
 
     if (k == n_samples) {  // final state only: nothing is flown after it
       rec.a_local = a_flown_prev;

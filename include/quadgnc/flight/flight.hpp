@@ -59,6 +59,8 @@ struct FlightSummary {
   int steps = 0;                        ///< guidance samples flown
   double final_position_error_m = 0.0;  ///< |p(end) - target| (tracking: final reference)
   double max_tilt_deg = 0.0;
+  double max_abs_roll_deg = 0.0;   ///< thesis eq. 5.12 roll, over the samples
+  double max_abs_pitch_deg = 0.0;  ///< thesis eq. 5.12 pitch, over the samples
   double max_thrust_N = 0.0;
   double max_rotor_force_N = 0.0;
   double min_altitude_m = 0.0;
