@@ -166,7 +166,8 @@ constexpr const char* kScript = R"html(
   plots.push(Plotly.newPlot('traj3d', tr3, {
     title: { text: '3D trajectory (drag to rotate)' }, margin: { t: 40, l: 0, r: 0, b: 0 },
     scene: { xaxis: { title: { text: 'x north [m]' } }, yaxis: { title: { text: 'y west [m]' } },
-             zaxis: { title: { text: 'z up [m]' } }, aspectmode: 'data' } }, cfg));
+             zaxis: { title: { text: 'z up [m]' } }, aspectmode: 'data',
+             camera: { eye: { x: 1.9, y: -1.1, z: 0.7 } } } }, cfg));
 
   plots.push(perAxis('position', 'Position vs reference', 'm', D.p, D.p_ref, B.position_min_m,
                      B.position_max_m, 'reference'));
