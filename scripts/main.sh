@@ -5,6 +5,6 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/scripts/install-deps.sh"
 "$root/scripts/build.sh" "$root/build"
-scenario="${1:-$root/scenarios/thesis-polynomial.toml}"
+scenario="${1:-$root/scenarios/thesis-tbvp.toml}"
 name="$(basename "$scenario" .toml)"
 "$root/build/apps/quadgnc/quadgnc" run "$scenario" --out "$root/out/$name"
