@@ -6,7 +6,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <vector>
 
 #include "quadgnc/error.hpp"
@@ -249,4 +252,96 @@ TEST(BenchSuite, ReportsEveryRequestedProblem) {
   EXPECT_EQ(r[0].run_failures, 0);
 }
 
+}  // namespace
+
+// Regression: the closed loop re-plans the thesis TBVP from a state just after
+// take-off, with a_prev = da_max (rate bound active from the first stage) and
+// a singular pair cost. The solver used to stall at a primal residual of
+// 1e-8..4e-2 (the terminal Schur complement lost the terminal rows) and end in
+// iteration_limit / numerical_failure. Every problem of the family must solve
+// in a bounded number of iterations, be feasible, and be optimal: the plan of
+// gamma_a = 0 cannot beat the plan of gamma_a = 1e-6 on the gamma_a = 1e-6
+// objective and vice versa (cross-check of two independent solves).
+namespace {
+struct ActiveStart {
+  int N;
+  Vector3d p0, v0, a_prev, target;
+};
+
+std::vector<ActiveStart> active_start_family() {
+  std::vector<ActiveStart> out;
+  const Vector3d p_rep(1.62627268e-05, 1.62618484e-05, 0.000297432202);
+  const Vector3d v_rep(0.00072470137, 0.000724661962, 0.00743360593);
+  const Vector3d a_rep(0.0999999985, 0.0999999979, 0.0999999983);
+  const Vector3d target(10, 10, 10);
+  out.push_back({89, p_rep, v_rep, a_rep, target});                        // the repro
+  out.push_back({89, Vector3d::Zero(), Vector3d::Zero(), a_rep, target});  // p0 = 0
+  std::uint32_t seed = 12345u;
+  auto uniform = [&seed] {  // deterministic LCG in [-1, 1]
+    seed = seed * 1664525u + 1013904223u;
+    return 2.0 * (seed >> 8) / double(1u << 24) - 1.0;
+  };
+  for (int i = 0; i < 14; ++i) {
+    // Horizons 10..150; short horizons get a reachable target (rest-to-rest
+    // reach with jerk 1 m/s^3 is T^3/32), asymmetric per axis.
+    const int N = 10 + (i * 37) % 141;
+    const double T = 0.1 * N;
+    const Vector3d tgt = N >= 80 ? target : Vector3d(0.5, 0.4, 0.6) * (T * T * T / 32.0);
+    const double s = 0.5 + 0.5 * std::abs(uniform());
+    const Vector3d p0 = p_rep.cwiseProduct(Vector3d(1 + 0.1 * uniform(), 1 + 0.1 * uniform(),
+                                                    1 + 0.1 * uniform())) *
+                        s;
+    const Vector3d v0 = v_rep.cwiseProduct(Vector3d(1 + 0.1 * uniform(), 1 + 0.1 * uniform(),
+                                                    1 + 0.1 * uniform())) *
+                        s;
+    const Vector3d a0 =
+        Vector3d::Constant(0.1) -
+        1e-9 * Vector3d(std::abs(uniform()), std::abs(uniform()), std::abs(uniform()));
+    out.push_back({N, p0, v0, a0, tgt});
+  }
+  // Moving start and final phase near the target.
+  for (int N : {100, 150})
+    out.push_back({N, Vector3d::Zero(), Vector3d::Ones(), Vector3d::Constant(0.5), target});
+  for (int N = 5; N <= 15; N += 5)
+    out.push_back({N, target + 1e-3 * Vector3d(1, -0.5, 0.3), 1e-3 * Vector3d(-1, 0.5, 2),
+                   1e-3 * Vector3d(0.5, -1, 0.2), target});
+  return out;
+}
+
+TEST(MpcFormulation, ThesisTbvpFromActiveRateStartSolves) {
+  quadgnc::opt::MpcQpOptions o;
+  o.max_iterations = 60;
+  std::array<MpcFormulation, 2> f = {
+      quadgnc::guidance::make_formulation(MpcPreset::kThesisTbvp, 600),
+      quadgnc::guidance::make_formulation(MpcPreset::kThesisTbvp, 600)};
+  f[1].gamma_a = 0.0;
+  std::array<MpcGuidanceSolver, 2> s;
+  for (int j = 0; j < 2; ++j) s[j].setup(f[j], o);  // setup at 600 stages as in the loop
+  int worst = 0;
+  for (const ActiveStart& c : active_start_family()) {
+    std::array<std::vector<Vector3d>, 2> a;
+    for (int j = 0; j < 2; ++j) {
+      f[j].horizon = c.N;
+      f[j].p0_m = c.p0;
+      f[j].v0_mps = c.v0;
+      f[j].a_prev_mps2 = c.a_prev;
+      f[j].p_target_m = c.target;
+      const auto& r = s[j].solve(f[j], false);
+      ASSERT_EQ(r.status, SolveStatus::kSolved)
+          << "N " << c.N << " gamma_a " << f[j].gamma_a << ": " << r.BriefReport();
+      worst = std::max(worst, r.iterations);
+      s[j].accelerations(a[j]);
+      EXPECT_LE(quadgnc::guidance::formulation_violation(f[j], a[j]), 1e-9) << "N " << c.N;
+      EXPECT_NEAR(s[j].objective(), formulation_objective(f[j], a[j]),
+                  1e-9 * (1.0 + std::abs(s[j].objective())));
+    }
+    for (int j = 0; j < 2; ++j) {
+      // Optimality cross-check on objective j.
+      const double own = formulation_objective(f[j], a[j]);
+      const double other = formulation_objective(f[j], a[1 - j]);
+      EXPECT_LE(own, other + 1e-8 * (1.0 + std::abs(other))) << "N " << c.N << " objective " << j;
+    }
+  }
+  EXPECT_LE(worst, 30);
+}
 }  // namespace
