@@ -125,14 +125,7 @@ py::dict run(const py::object& scenario, const py::object& out, const std::strin
   }
   if (!out.is_none()) {
     const std::string dir = py::module_::import("os").attr("fspath")(out).cast<std::string>();
-    std::error_code ec;
-    std::filesystem::create_directories(dir, ec);
-    if (ec) throw InputError("out", "cannot create '" + dir + "': " + ec.message());
-    app::write_log_csv(dir + "/log.csv", r, config.vehicle.rotor_count);
-    std::ofstream js(dir + "/summary.json");
-    if (!js) throw InputError("out", "cannot write '" + dir + "/summary.json'");
-    js << app::summary_json(r).dump(2) << "\n";
-    app::write_report(dir + "/report.html", config, r);
+    app::write_run_outputs(r, config, dir, "out");
   }
   const auto& s = r.samples;
   using R = flight::SampleRecord;

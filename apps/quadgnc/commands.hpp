@@ -15,10 +15,6 @@ void add_plan_command(CLI::App& app);
 void add_compare_command(CLI::App& app);
 void add_bench_command(CLI::App& app);
 
-/// Writes log.csv and summary.json of a flight into out_dir.
-void write_run_outputs(const flight::FlightResult& result, const flight::FlightConfig& config,
-                       const std::string& out_dir);
-
 /// `plan --json` content of TBVP / tracking (mpc_plan.cpp).
 nlohmann::json mpc_plan_json(const flight::FlightConfig& config);
 

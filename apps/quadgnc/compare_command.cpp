@@ -2,6 +2,7 @@
 
 #include "commands.hpp"
 #include "quadgnc/app/compare.hpp"
+#include "quadgnc/app/flight_output.hpp"
 #include "quadgnc/app/scenario.hpp"
 
 namespace quadgnc::cli {
@@ -22,7 +23,7 @@ void add_compare_command(CLI::App& app) {
     for (const flight::FlightConfig& c : app::compare_configs(base)) {
       const flight::FlightResult r = flight::fly(c);
       rows.push_back({r.summary.method, r.summary});
-      if (!out->empty()) write_run_outputs(r, c, *out + "/" + r.summary.method);
+      if (!out->empty()) app::write_run_outputs(r, c, *out + "/" + r.summary.method);
     }
     if (*as_json) {
       std::cout << app::compare_json(base.name, rows).dump(2) << "\n";

@@ -47,17 +47,6 @@ class ProgressLine {
 
 }  // namespace
 
-void write_run_outputs(const flight::FlightResult& result, const flight::FlightConfig& config,
-                       const std::string& out_dir) {
-  std::error_code ec;
-  std::filesystem::create_directories(out_dir, ec);
-  if (ec) throw InputError("--out", "cannot create '" + out_dir + "': " + ec.message());
-  app::write_log_csv(out_dir + "/log.csv", result, config.vehicle.rotor_count);
-  std::ofstream js(out_dir + "/summary.json");
-  if (!js) throw InputError("--out", "cannot write '" + out_dir + "/summary.json'");
-  js << app::summary_json(result).dump(2) << "\n";
-}
-
 void add_run_command(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "run", "Fly a scenario closed loop; write log.csv, summary.json and report.html");
@@ -74,8 +63,7 @@ void add_run_command(CLI::App& app) {
       ProgressLine progress;
       result = flight::fly(config, [&](double t, double d, int s) { progress(t, d, s); });
     }
-    write_run_outputs(result, config, *out);
-    app::write_report(*out + "/report.html", config, result);
+    app::write_run_outputs(result, config, *out);
     if (!*quiet) {
       std::cout << app::human_summary(result);
       std::cout << "  wrote " << *out << "/log.csv, " << *out << "/summary.json, " << *out

@@ -3,8 +3,10 @@
 #include <fmt/format.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 
+#include "quadgnc/app/report.hpp"
 #include "quadgnc/error.hpp"
 
 namespace quadgnc::app {
@@ -105,6 +107,18 @@ nlohmann::json summary_json(const flight::FlightResult& result) {
   j["final_position_m"] = {last.x(), last.y(), last.z()};
   j["status"] = s.status;
   return j;
+}
+
+void write_run_outputs(const flight::FlightResult& result, const flight::FlightConfig& config,
+                       const std::string& out_dir, const std::string& field) {
+  std::error_code ec;
+  std::filesystem::create_directories(out_dir, ec);
+  if (ec) throw InputError(field, "cannot create '" + out_dir + "': " + ec.message());
+  write_log_csv(out_dir + "/log.csv", result, config.vehicle.rotor_count);
+  std::ofstream js(out_dir + "/summary.json");
+  if (!js) throw InputError(field, "cannot write '" + out_dir + "/summary.json'");
+  js << summary_json(result).dump(2) << "\n";
+  write_report(out_dir + "/report.html", config, result);
 }
 
 std::string human_summary(const flight::FlightResult& result) {

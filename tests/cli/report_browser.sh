@@ -47,6 +47,6 @@ awk -v a="$px,$py,$pz" -v b="$ex,$ey,$ez" 'BEGIN {
   for (i = 1; i <= 3; ++i) if ((p[i] - e[i]) > 6e-4 || (e[i] - p[i]) > 6e-4) exit 1 }' ||
   fail "plotted final position $px,$py,$pz, log.csv ends at $ex,$ey,$ez"
 # ... and summary.json's final position agrees with the log.
-grep -A4 '"final_position_m"' "$tmp/out/summary.json" | tr -d ' \n' | grep -q '\[' ||
-  fail "summary.json lacks final_position_m"
+final_json="$(grep -A4 '"final_position_m"' "$tmp/out/summary.json" | tr -d ' \n')"
+grep -q '\[' <<< "$final_json" || fail "summary.json lacks final_position_m"
 echo "OK: report renders $rows points, final $px,$py,$pz"

@@ -5,8 +5,10 @@ bin="$1"; root="$2"
 tmp="$(mktemp -d)"; trap 'rm -rf "$tmp"' EXIT
 fail() { echo "FAIL: $*" >&2; exit 1; }
 
-"$bin" --version | grep -q "quadgnc" || fail "--version"
-"$bin" --help | grep -q "run" || fail "--help lists run"
+# Capture first: `cmd | grep -q` under pipefail fails when grep exits early.
+version="$("$bin" --version)"; help="$("$bin" --help)"
+grep -q "quadgnc" <<< "$version" || fail "--version"
+grep -q "run" <<< "$help" || fail "--help lists run"
 
 "$bin" run "$root/scenarios/thesis-polynomial.toml" --out "$tmp/out" --quiet
 [ -s "$tmp/out/log.csv" ] || fail "log.csv missing"
@@ -15,7 +17,7 @@ for key in scenario method steps final_position_error_m max_tilt_deg max_thrust_
            max_rotor_force_n min_altitude_m max_bound_violation solve_time_us status; do
   grep -q "\"$key\"" "$tmp/out/summary.json" || fail "summary.json lacks $key"
 done
-header="$(grep -v '^#' "$tmp/out/log.csv" | head -1)"
+header="$(awk '!/^#/ {print; exit}' "$tmp/out/log.csv")"
 case "$header" in t_s,p_ref_x_m,*f4_n*solve_time_us*) ;; *) fail "log header: $header" ;; esac
 rows=$(grep -vc '^#' "$tmp/out/log.csv")
 [ "$rows" -eq 142 ] || fail "expected 141 samples + header, got $rows lines"

@@ -17,6 +17,11 @@ void write_log_csv(const std::string& path, const flight::FlightResult& result, 
 /// summary.json content (fields documented in README "Outputs").
 [[nodiscard]] nlohmann::json summary_json(const flight::FlightResult& result);
 
+/// Creates out_dir and writes log.csv, summary.json and report.html into it.
+/// `field` names the option in errors ("--out" for the CLI, "out" in Python).
+void write_run_outputs(const flight::FlightResult& result, const flight::FlightConfig& config,
+                       const std::string& out_dir, const std::string& field = "--out");
+
 /// A few lines for the terminal.
 [[nodiscard]] std::string human_summary(const flight::FlightResult& result);
 
