@@ -15,15 +15,22 @@ void add_compare_command(CLI::App& app) {
   auto as_json = std::make_shared<bool>(false);
   cmd->add_option("scenario", *scenario, "Scenario file (TOML) with a [target]")->required();
   cmd->add_option("--out", *out,
-                  "Also write each flight's log.csv and summary.json under DIR/<method>/");
+                  "Write DIR/report.html (the methods overlaid) and each flight's log.csv, "
+                  "summary.json and report.html under DIR/<method>/");
   cmd->add_flag("--json", *as_json, "Print the table as JSON");
   cmd->callback([scenario, out, as_json] {
     const flight::FlightConfig base = app::load_scenario(*scenario);
+    const std::vector<flight::FlightConfig> configs = app::compare_configs(base);
     std::vector<app::CompareRow> rows;
-    for (const flight::FlightConfig& c : app::compare_configs(base)) {
-      const flight::FlightResult r = flight::fly(c);
+    std::vector<flight::FlightResult> results;
+    for (const flight::FlightConfig& c : configs) {
+      results.push_back(flight::fly(c));
+      const flight::FlightResult& r = results.back();
       rows.push_back({r.summary.method, r.summary});
       if (!out->empty()) app::write_run_outputs(r, c, *out + "/" + r.summary.method);
+    }
+    if (!out->empty()) {
+      app::write_compare_report(*out + "/report.html", base.name, configs, results);
     }
     if (*as_json) {
       std::cout << app::compare_json(base.name, rows).dump(2) << "\n";

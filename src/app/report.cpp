@@ -2,9 +2,8 @@
 
 #include <cmath>
 #include <cstdlib>
-#include <fstream>
-#include <sstream>
 
+#include "html_page.hpp"
 #include "quadgnc/app/flight_output.hpp"
 #include "quadgnc/error.hpp"
 
@@ -17,7 +16,7 @@ namespace {
 
 using nlohmann::json;
 
-json finite_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+using html::finite_or_null;
 
 json vec_or_null(const Eigen::Vector3d& v) {
   return json::array({finite_or_null(v.x()), finite_or_null(v.y()), finite_or_null(v.z())});
@@ -41,44 +40,8 @@ json series(const std::vector<flight::SampleRecord>& samples, Get get) {
   return out;
 }
 
-/// JSON text safe inside <script>: "</" cannot end the element.
-std::string script_safe(const std::string& text) {
-  std::string out;
-  out.reserve(text.size());
-  for (std::size_t i = 0; i < text.size(); ++i) {
-    out += text[i];
-    if (text[i] == '<' && i + 1 < text.size() && text[i + 1] == '/') out += '\\';
-  }
-  return out;
-}
-
 // The page: summary table, one div per figure, then the plotting script.
-constexpr const char* kHead = R"html(<!DOCTYPE html>
-<html lang="en">
-<head>
-<meta charset="utf-8">
-<title>quadgnc flight report</title>
-<style>
-body { font-family: system-ui, sans-serif; margin: 1em 2em; color: #222; }
-h1 { font-size: 1.4em; margin-bottom: 0.2em; }
-.sub { color: #666; margin-top: 0; }
-.fig { width: 100%; max-width: 1100px; height: 620px; margin: 1em 0; }
-.fig.small { height: 380px; }
-.fig.tall { height: 700px; }
-table { border-collapse: collapse; font-size: 0.9em; }
-td { padding: 1px 10px; border-bottom: 1px solid #eee; }
-td:first-child { color: #555; }
-#check { color: #888; font-size: 0.8em; }
-</style>
-<script>window.quadgncErrors = 0; window.onerror = function () { window.quadgncErrors++; };</script>
-<script>
-)html";
-
-constexpr const char* kBody = R"html(
-</script>
-</head>
-<body>
-<h1 id="title">quadgnc flight report</h1>
+constexpr const char* kBody = R"html(<h1 id="title">quadgnc flight report</h1>
 <p class="sub" id="subtitle"></p>
 <table id="summary"></table>
 <div id="traj3d" class="fig tall"></div>
@@ -90,14 +53,9 @@ constexpr const char* kBody = R"html(
 <div id="torques" class="fig"></div>
 <div id="rotors" class="fig small"></div>
 <div id="solve" class="fig small"></div>
-<pre id="check">pending</pre>
-<script type="application/json" id="data">
-)html";
+<pre id="check">pending</pre>)html";
 
-constexpr const char* kScript = R"html(
-</script>
-<script>
-(function () {
+constexpr const char* kScript = R"html((function () {
   var D = JSON.parse(document.getElementById('data').textContent);
   var t = D.t, AX = ['x (north)', 'y (west)', 'z (up)'];
   var C = { flown: '#1f77b4', ref: '#ff7f0e', bound: '#d62728', limit: '#9467bd' };
@@ -253,11 +211,7 @@ constexpr const char* kScript = R"html(
     window.quadgncErrors++;
     report(' failure=' + String(e));
   });
-})();
-</script>
-</body>
-</html>
-)html";
+})();)html";
 
 }  // namespace
 
@@ -323,22 +277,13 @@ json report_data(const flight::FlightConfig& config, const flight::FlightResult&
 
 void write_report(const std::string& path, const flight::FlightConfig& config,
                   const flight::FlightResult& result, const std::string& plotly_js_path) {
-  std::ifstream js(plotly_js_path, std::ios::binary);
-  if (!js) {
-    throw InputError("report", "plotly.js not found at '" + plotly_js_path +
-                                   "': run scripts/install-deps.sh (npm ci in report/) or set "
-                                   "QUADGNC_PLOTLY_JS to a plotly.min.js");
-  }
-  std::ostringstream lib;
-  lib << js.rdbuf();
-  if (lib.str().find("</script") != std::string::npos) {
-    throw InputError("report",
-                     "'" + plotly_js_path + "' contains '</script' and cannot be inlined");
-  }
-  std::ofstream out(path, std::ios::binary);
-  if (!out) throw InputError("--out", "cannot write '" + path + "'");
-  out << kHead << lib.str() << kBody << script_safe(report_data(config, result).dump()) << kScript;
-  if (!out) throw InputError("--out", "failed while writing '" + path + "'");
+  html::write_page(path,
+                   {.title = "quadgnc flight report",
+                    .extra_style = "",
+                    .body = kBody,
+                    .data = report_data(config, result),
+                    .script = kScript},
+                   plotly_js_path);
 }
 
 }  // namespace quadgnc::app

@@ -12,10 +12,20 @@
 //               the departure time, or the scenario's own settings when it
 //               is a tracking scenario.
 // Everything else (vehicle, bounds, disturbances, duration) is shared.
+//
+// write_compare_report() overlays the flights in one self-contained HTML page
+// (thesis fig. 7.23 style): a metric-by-method table, the 3D trajectories and
+// the target, position / velocity / acceleration per axis with the shared
+// guidance bounds, roll / pitch / tilt with the tilt limit, total thrust, the
+// most loaded rotor and the solve time per step. Each flight's series are the
+// flight report's own (report_data), so both pages plot identical numbers.
+// Its check line, read back by the browser test:
+//   <pre id="check">methods=3 points=141;141;141 final=x,y,z;x,y,z;x,y,z errors=0 plots=8</pre>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
+#include "quadgnc/app/report.hpp"
 #include "quadgnc/flight/flight.hpp"
 
 namespace quadgnc::app {
@@ -34,5 +44,13 @@ struct CompareRow {
 /// {"scenario": ..., "methods": [{method, time_to_target_s, max_tilt_deg, ...}]}.
 [[nodiscard]] nlohmann::json compare_json(const std::string& scenario,
                                           const std::vector<CompareRow>& rows);
+
+/// Writes the overlay report of `results[i]` flown from `configs[i]`.
+/// Throws InputError as write_report does ("report", "--out"), and
+/// InputError("compare") unless there is one result per config (>= 1).
+void write_compare_report(const std::string& path, const std::string& scenario,
+                          const std::vector<flight::FlightConfig>& configs,
+                          const std::vector<flight::FlightResult>& results,
+                          const std::string& plotly_js_path = default_plotly_js_path());
 
 }  // namespace quadgnc::app

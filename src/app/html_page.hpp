@@ -1,0 +1,31 @@
+#pragma once
+// Private to the app layer: the frame every quadgnc HTML report shares (the
+// flight report, the compare overlay, campaign reports). One self-contained
+// file: plotly.js is inlined, the data travels as a JSON script element, and
+// the page's own script draws the figures and writes a check line that the
+// browser tests read back.
+#include <nlohmann/json.hpp>
+#include <string>
+
+namespace quadgnc::app::html {
+
+/// finite -> number, NaN/inf -> null (JSON has no infinities; plotly skips null).
+[[nodiscard]] nlohmann::json finite_or_null(double v);
+
+/// The pieces of one page. `body` is the HTML between <body> and the data;
+/// `script` is the page's JavaScript (it reads the data from the element
+/// <script type="application/json" id="data">).
+struct Page {
+  std::string title;
+  std::string extra_style;  ///< CSS appended to the shared style sheet
+  std::string body;
+  nlohmann::json data;
+  std::string script;
+};
+
+/// Writes the page with plotly.min.js from `plotly_js_path` inlined. Throws
+/// InputError("report", ...) naming a missing or non-inlinable plotly.min.js,
+/// and InputError("--out", ...) if the file cannot be written.
+void write_page(const std::string& path, const Page& page, const std::string& plotly_js_path);
+
+}  // namespace quadgnc::app::html
