@@ -26,9 +26,9 @@ constexpr const char* kBody = R"html(<h1 id="title">quadgnc compare</h1>
 // pages plot the same numbers; this script only overlays them.
 constexpr const char* kScript = R"html((function () {
   var D = JSON.parse(document.getElementById('data').textContent);
-  var R = D.runs, AX = ['x (north)', 'y (west)', 'z (up)'];
+  var R = D.runs, AX = QG.AX, cfg = QG.cfg;
   var COL = ['#1f77b4', '#ff7f0e', '#2ca02c', '#9467bd', '#8c564b', '#e377c2'];
-  var BOUND = '#d62728', cfg = { responsive: true, displaylogo: false };
+  var BOUND = QG.BOUND;
   var t0 = R[0].t, tEnd = t0[t0.length - 1];
   R.forEach(function (r) { tEnd = Math.max(tEnd, r.t[r.t.length - 1]); });
   document.getElementById('title').textContent = 'quadgnc compare: ' + D.name;
@@ -56,23 +56,8 @@ constexpr const char* kScript = R"html((function () {
     });
   });
 
-  function ax(i) { return i === 0 ? '' : String(i + 1); }
-  function hline(val, name, i, color) {
-    if (val === null || val === undefined || !isFinite(val)) return null;
-    return { x: [0, tEnd], y: [val, val], name: name, mode: 'lines', xaxis: 'x' + ax(i),
-             yaxis: 'y' + ax(i), legendgroup: name, showlegend: false,
-             line: { dash: 'dash', color: color || BOUND, width: 1.5 } };
-  }
-  function grid(rows, title, ylabels) {
-    var L = { title: { text: title }, grid: { rows: rows, columns: 1, pattern: 'independent' },
-              margin: { t: 50, r: 20, b: 45, l: 70 }, legend: { orientation: 'h', y: -0.08 } };
-    for (var i = 0; i < rows; ++i) {
-      L['yaxis' + ax(i)] = { title: { text: ylabels[i] } };
-      L['xaxis' + ax(i)] = { matches: i ? 'x' : undefined };
-    }
-    L['xaxis' + ax(rows - 1)].title = { text: 't [s]' };
-    return L;
-  }
+  var ax = QG.ax, grid = QG.grid;
+  function hline(val, name, i, color) { return QG.hline(0, tEnd, val, name, i, color); }
   function line(r, k, y, i, dash) {
     return { x: r.t, y: y, name: r.method, mode: 'lines', xaxis: 'x' + ax(i), yaxis: 'y' + ax(i),
              legendgroup: r.method, showlegend: i === 0,

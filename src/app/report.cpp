@@ -57,9 +57,8 @@ constexpr const char* kBody = R"html(<h1 id="title">quadgnc flight report</h1>
 
 constexpr const char* kScript = R"html((function () {
   var D = JSON.parse(document.getElementById('data').textContent);
-  var t = D.t, AX = ['x (north)', 'y (west)', 'z (up)'];
-  var C = { flown: '#1f77b4', ref: '#ff7f0e', bound: '#d62728', limit: '#9467bd' };
-  var cfg = { responsive: true, displaylogo: false };
+  var t = D.t, AX = QG.AX, cfg = QG.cfg;
+  var C = { flown: '#1f77b4', ref: '#ff7f0e', bound: QG.BOUND, limit: '#9467bd' };
   document.getElementById('title').textContent = 'quadgnc flight report: ' + D.name;
   document.getElementById('subtitle').textContent =
       'method ' + D.method + ', ' + t.length + ' samples of ' + D.limits.sample_time_s +
@@ -72,23 +71,8 @@ constexpr const char* kScript = R"html((function () {
     row.insertCell().textContent =
         (typeof v === 'number') ? String(Math.round(v * 1e6) / 1e6) : JSON.stringify(v);
   });
-  function ax(i) { return i === 0 ? '' : String(i + 1); }
-  function hline(val, name, i, color) {
-    if (val === null || val === undefined || !isFinite(val)) return null;
-    return { x: [t[0], t[t.length - 1]], y: [val, val], name: name, mode: 'lines',
-             xaxis: 'x' + ax(i), yaxis: 'y' + ax(i), legendgroup: name, showlegend: false,
-             line: { dash: 'dash', color: color || C.bound, width: 1.5 } };
-  }
-  function grid(rows, title, ylabels) {
-    var L = { title: { text: title }, grid: { rows: rows, columns: 1, pattern: 'independent' },
-              margin: { t: 50, r: 20, b: 45, l: 70 }, legend: { orientation: 'h', y: -0.08 } };
-    for (var i = 0; i < rows; ++i) {
-      L['yaxis' + ax(i)] = { title: { text: ylabels[i] } };
-      L['xaxis' + ax(i)] = { matches: i ? 'x' : undefined };
-    }
-    L['xaxis' + ax(rows - 1)].title = { text: 't [s]' };
-    return L;
-  }
+  var ax = QG.ax, grid = QG.grid;
+  function hline(val, name, i, color) { return QG.hline(t[0], t[t.length - 1], val, name, i, color); }
   function perAxis(id, title, unit, flown, ref, lo, hi, refName) {
     var tr = [];
     for (var i = 0; i < 3; ++i) {
