@@ -21,6 +21,7 @@
 #include <sstream>
 #include <type_traits>
 
+#include "quadgnc/app/compare.hpp"
 #include "quadgnc/app/flight_output.hpp"
 #include "quadgnc/app/plan_json.hpp"
 #include "quadgnc/app/report.hpp"
@@ -86,12 +87,16 @@ std::string dict_to_toml(const py::dict& d) {
   return os.str();
 }
 
+/// str or os.PathLike -> str (os.fspath).
+std::string fspath(const py::object& path) {
+  return py::module_::import("os").attr("fspath")(path).cast<std::string>();
+}
+
 flight::FlightConfig config_of(const py::object& scenario, const std::string& base_dir) {
   if (py::isinstance<py::dict>(scenario)) {
     return app::parse_scenario(dict_to_toml(scenario.cast<py::dict>()), "scenario", base_dir);
   }
-  const py::object fspath = py::module_::import("os").attr("fspath");
-  return app::load_scenario(fspath(scenario).cast<std::string>());
+  return app::load_scenario(fspath(scenario));
 }
 
 py::object to_python(const nlohmann::json& j) {
@@ -116,6 +121,8 @@ py::array_t<double> matrix(const std::vector<flight::SampleRecord>& s, int cols,
   return out;
 }
 
+py::dict result_dict(const flight::FlightResult& r);
+
 py::dict run(const py::object& scenario, const py::object& out, const std::string& base_dir) {
   const flight::FlightConfig config = config_of(scenario, base_dir);
   flight::FlightResult r;
@@ -123,10 +130,37 @@ py::dict run(const py::object& scenario, const py::object& out, const std::strin
     py::gil_scoped_release release;
     r = flight::fly(config);
   }
-  if (!out.is_none()) {
-    const std::string dir = py::module_::import("os").attr("fspath")(out).cast<std::string>();
-    app::write_run_outputs(r, config, dir, "out");
+  if (!out.is_none()) app::write_run_outputs(r, config, fspath(out), "out");
+  return result_dict(r);
+}
+
+/// The three guidance laws on the scenario's move, as `quadgnc compare`.
+py::dict compare(const py::object& scenario, const py::object& out, const std::string& base_dir) {
+  const flight::FlightConfig base = config_of(scenario, base_dir);
+  const std::vector<flight::FlightConfig> configs = app::compare_configs(base);
+  std::vector<flight::FlightResult> results;
+  {
+    py::gil_scoped_release release;
+    for (const auto& c : configs) results.push_back(flight::fly(c));
   }
+  std::vector<app::CompareRow> rows;
+  py::dict d;
+  for (const auto& r : results) {
+    rows.push_back({r.summary.method, r.summary});
+    d[py::str(r.summary.method)] = result_dict(r);
+  }
+  if (!out.is_none()) {
+    const std::string dir = fspath(out);
+    for (std::size_t i = 0; i < configs.size(); ++i) {
+      app::write_run_outputs(results[i], configs[i], dir + "/" + results[i].summary.method, "out");
+    }
+    app::write_compare_report(dir + "/report.html", base.name, configs, results);
+  }
+  d["table"] = to_python(app::compare_json(base.name, rows));
+  return d;
+}
+
+py::dict result_dict(const flight::FlightResult& r) {
   const auto& s = r.samples;
   using R = flight::SampleRecord;
   py::dict d;
@@ -146,7 +180,8 @@ py::dict run(const py::object& scenario, const py::object& out, const std::strin
   d["tilt_deg"] = column(s, [](const R& x) { return x.tilt_deg; });
   d["thrust_n"] = column(s, [](const R& x) { return x.thrust_N; });
   d["torque_nm"] = matrix(s, 3, [](const R& x, int c) { return x.torque_body_Nm[c]; });
-  d["rotor_force_n"] = matrix(s, config.vehicle.rotor_count, [](const R& x, int c) {
+  const int rotors = s.empty() ? 0 : static_cast<int>(s.front().rotor_force_N.size());
+  d["rotor_force_n"] = matrix(s, rotors, [](const R& x, int c) {
     return c < x.rotor_force_N.size() ? x.rotor_force_N[c] : 0.0;
   });
   d["solve_time_us"] = column(s, [](const R& x) { return x.solve_time_us; });
@@ -170,7 +205,7 @@ py::dict simulate(const py::object& wrench, double duration_s, const std::vector
                   double output_period_s) {
   std::vector<sim::WrenchSample> rows;
   if (py::isinstance<py::str>(wrench) || py::hasattr(wrench, "__fspath__")) {
-    const std::string path = py::module_::import("os").attr("fspath")(wrench).cast<std::string>();
+    const std::string path = fspath(wrench);
     std::ifstream in(path);
     if (!in) throw InputError("--wrench", "cannot open '" + path + "'");
     rows = sim::WrenchSchedule::parse(in, path).samples();
@@ -261,6 +296,12 @@ PYBIND11_MODULE(quadgnc, m) {
         "'pitch_deg', 'yaw_deg', 'tilt_deg', 'thrust_n', 'solve_time_us', 'iterations': (n,), "
         "'rotor_force_n': (n, rotors), 'status': [str], 'target_m'}. With out=DIR also writes "
         "DIR/log.csv, summary.json and report.html. Bad input raises ValueError.");
+  m.def("compare", &compare, py::arg("scenario"), py::arg("out") = py::none(),
+        py::arg("base_dir") = ".",
+        "The scenario's move flown by polynomial, TBVP and weighted-tracking guidance (as "
+        "`quadgnc compare`). Returns {'polynomial': run-dict, 'tbvp': ..., 'tracking': ..., "
+        "'table': the `compare --json` dict}; each run-dict is what run() returns. With out=DIR "
+        "writes DIR/report.html (the methods overlaid) and DIR/<method>/ as the CLI does.");
   m.def(
       "plan",
       [](const py::object& scenario, const std::string& base_dir) {

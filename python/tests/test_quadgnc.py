@@ -106,3 +106,21 @@ def test_simulate_free_fall_and_hover():
     np.testing.assert_allclose(h["quaternion_wxyz"][-1], [1, 0, 0, 0], atol=1e-12)
     with pytest.raises(ValueError, match="wrench"):
         quadgnc.simulate(np.zeros((2, 3)))
+
+
+def test_compare_three_methods_and_overlay_report(tmp_path):
+    out = tmp_path / "cmp"
+    c = quadgnc.compare(str(TBVP), out=out)
+    methods = [m["method"] for m in c["table"]["methods"]]
+    assert methods == ["polynomial", "tbvp", "tracking"]
+    for m, row in zip(methods, c["table"]["methods"]):
+        r = c[m]
+        # The table row and the run's own summary are the same flight.
+        assert row["max_tilt_deg"] == pytest.approx(r["summary"]["max_tilt_deg"])
+        # Each method flies to the scenario's target.
+        assert np.linalg.norm(r["position_m"][-1] - np.array(r["target_m"])) < 0.1
+        assert (out / m / "log.csv").is_file()
+    # One overlay page holding every method's data.
+    html = (out / "report.html").read_text()
+    assert html.count('"method":"') >= 3
+    assert "<script src=" not in html

@@ -2,7 +2,10 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
+
 #include "quadgnc/error.hpp"
+#include "quadgnc/guidance/polynomial_guidance.hpp"
 
 namespace quadgnc::app {
 
@@ -24,6 +27,18 @@ std::vector<flight::FlightConfig> compare_configs(const flight::FlightConfig& ba
     tbvp.guidance.method = GuidanceMethod::kTbvp;
     tbvp.guidance.mpc = flight::MpcSettings{};
     tbvp.guidance.mpc.preset = "thesis-tbvp";
+    // A free-final-time scenario: the TBVP flies in the polynomial's optimal
+    // time (rounded up to a whole sample), so both move in the same time.
+    if (!tbvp.target.arrival_time_s) {
+      guidance::PolynomialGuidance pg(flight::polynomial_guidance_config(base));
+      guidance::GuidanceInput in;
+      in.t_s = base.target.departure_time_s;
+      in.p_local = base.initial.position_m;
+      in.v_local = base.initial.velocity_mps;
+      const double Ts = base.simulation.sample_time_s;
+      const double t_f = pg.make_plan(in).duration_s();
+      tbvp.target.arrival_time_s = base.target.departure_time_s + std::ceil(t_f / Ts - 1e-9) * Ts;
+    }
   }
   out.push_back(tbvp);
 

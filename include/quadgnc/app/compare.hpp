@@ -6,7 +6,9 @@
 //   polynomial  free final time in [t_min, t_max], or fixed to the
 //               scenario's arrival time if it has one;
 //   tbvp        the thesis TBVP preset (or the scenario's own settings when
-//               it is a TBVP scenario), same departure and arrival;
+//               it is a TBVP scenario), same departure and arrival; with no
+//               arrival time (free final time), it arrives when the
+//               polynomial's optimal t_f ends, rounded up to a sample;
 //   tracking    weighted tracking (thesis eq. 7.3: rho = 100, gamma =
 //               gamma_a = 1, pairs (x,z), (y,z)) of a step to the target at
 //               the departure time, or the scenario's own settings when it
