@@ -166,9 +166,21 @@ void Simulator::integrate(const Input& u) {
   t_ = t0_ + static_cast<double>(steps_) * dt_;
 }
 
+void Simulator::set_rotor_faults(const RotorFaults& faults) {
+  if (faults.max_rotor() >= params_.rotor_count) {
+    throw InputError(
+        "faults.rotor.rotor",
+        "the vehicle has " + std::to_string(params_.rotor_count) + " rotors (0-based index)");
+  }
+  faults_ = faults;
+}
+
 void Simulator::step(const model::RotorVector& f_cmd_N) {
   input_.rotors = true;
   input_.f_cmd = f_cmd_N.cwiseMax(params_.rotor_force_min_N).cwiseMin(params_.rotor_force_max_N);
+  if (faults_.count() > 0) {
+    for (int i = 0; i < params_.rotor_count; ++i) input_.f_cmd[i] *= faults_.efficiency(i, t_);
+  }
   if (params_.motor_time_constant_s <= 0.0) f_ = input_.f_cmd;
   integrate(input_);
 }

@@ -40,6 +40,7 @@
 #include "quadgnc/model/allocation.hpp"
 #include "quadgnc/model/vehicle_params.hpp"
 #include "quadgnc/sim/disturbance.hpp"
+#include "quadgnc/sim/rotor_faults.hpp"
 
 namespace quadgnc::sim {
 
@@ -73,6 +74,10 @@ class Simulator {
 
   void set_disturbances(const Disturbances& d) { dist_ = d; }
   [[nodiscard]] const Disturbances& disturbances() const noexcept { return dist_; }
+  /// Scheduled partial thrust loss (sim/rotor_faults.hpp). Throws
+  /// InputError("faults.rotor.rotor") for a rotor the vehicle does not have.
+  void set_rotor_faults(const RotorFaults& faults);
+  [[nodiscard]] const RotorFaults& rotor_faults() const noexcept { return faults_; }
 
   /// One step dt with rotor force commands (size n, N). Allocation-free.
   void step(const model::RotorVector& f_cmd_N);
@@ -116,6 +121,7 @@ class Simulator {
   Eigen::Matrix3d I_, I_inv_;
   double dt_;
   Disturbances dist_;
+  RotorFaults faults_;
   RigidBodyState x_;
   model::RotorVector f_;
   double t_ = 0.0;
