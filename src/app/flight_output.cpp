@@ -32,6 +32,8 @@ std::vector<std::string> log_columns(int rotor_count) {
   for (const char* s : {"solve_time_us", "iterations", "horizon", "status", "saturated"}) {
     c.emplace_back(s);
   }
+  add_vec(c, "d_hat", "mps2");
+  c.emplace_back("d_hat_yaw_torque_nm");
   return c;
 }
 
@@ -41,7 +43,10 @@ void write_log_csv(const std::string& path, const flight::FlightResult& result, 
   out << "# quadgnc flight log: one row per guidance sample. Local frame x north, y west, z up; "
          "p_ref/v_ref the guidance reference at t, a_ref the acceleration commanded for "
          "[t, t+Ts), a the mean acceleration flown over [t, t+Ts); roll/pitch in the thesis "
-         "eq. 5.12 convention; torques in the body frame; f<i>_n the actual rotor forces.\n";
+         "eq. 5.12 convention; torques in the body frame; f<i>_n the actual rotor forces; d_hat "
+         "the "
+         "EMC disturbance estimates at t (acceleration, local; yaw torque I_zz D_psi; 0 when "
+         "disturbance estimation is off).\n";
   const auto cols = log_columns(rotor_count);
   for (std::size_t i = 0; i < cols.size(); ++i) out << (i ? "," : "") << cols[i];
   out << "\n";
@@ -71,6 +76,8 @@ void write_log_csv(const std::string& path, const flight::FlightResult& result, 
     num(r.solve_time_us);
     line += fmt::format(",{},{},{},{}", r.iterations, r.horizon, guidance::to_string(r.status),
                         r.saturated ? 1 : 0);
+    vec(r.disturbance_accel_local_mps2);
+    num(r.disturbance_yaw_torque_Nm);
     out << line << "\n";
   }
   if (!out) throw InputError("--out", "failed while writing '" + path + "'");
@@ -105,6 +112,10 @@ nlohmann::json summary_json(const flight::FlightResult& result) {
   j["target_m"] = {result.target_m.x(), result.target_m.y(), result.target_m.z()};
   const auto& last = result.samples.back().p_local;
   j["final_position_m"] = {last.x(), last.y(), last.z()};
+  j["disturbance_estimation"] = s.disturbance_estimation;
+  const auto& d = s.final_disturbance_accel_local_mps2;
+  j["final_disturbance_accel_mps2"] = {d.x(), d.y(), d.z()};
+  j["final_disturbance_yaw_torque_nm"] = s.final_disturbance_yaw_torque_Nm;
   j["status"] = s.status;
   return j;
 }
@@ -140,6 +151,15 @@ std::string human_summary(const flight::FlightResult& result) {
       "fallbacks {}, regularised retries {}\n",
       s.solve_time.count, s.solve_time.median_us, s.solve_time.p99_us, s.solve_time.max_us,
       s.infeasible_solves, s.fallbacks, s.solver_retries);
+  if (s.disturbance_estimation) {
+    const auto& d = s.final_disturbance_accel_local_mps2;
+    out += fmt::format(
+        "  EMC disturbance estimate at the end: [{:.4f}, {:.4f}, {:.4f}] m/s^2, yaw torque "
+        "{:.4g} N m\n",
+        d.x(), d.y(), d.z(), s.final_disturbance_yaw_torque_Nm);
+  } else {
+    out += "  EMC disturbance estimation off\n";
+  }
   return out;
 }
 

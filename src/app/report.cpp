@@ -100,7 +100,8 @@ constexpr const char* kScript = R"html(
 (function () {
   var D = JSON.parse(document.getElementById('data').textContent);
   var t = D.t, AX = ['x (north)', 'y (west)', 'z (up)'];
-  var C = { flown: '#1f77b4', ref: '#ff7f0e', bound: '#d62728', limit: '#9467bd' };
+  var C = { flown: '#1f77b4', ref: '#ff7f0e', bound: '#d62728', limit: '#9467bd',
+            emc: '#2ca02c' };
   var cfg = { responsive: true, displaylogo: false };
   document.getElementById('title').textContent = 'quadgnc flight report: ' + D.name;
   document.getElementById('subtitle').textContent =
@@ -131,9 +132,14 @@ constexpr const char* kScript = R"html(
     L['xaxis' + ax(rows - 1)].title = { text: 't [s]' };
     return L;
   }
-  function perAxis(id, title, unit, flown, ref, lo, hi, refName) {
+  function perAxis(id, title, unit, flown, ref, lo, hi, refName, extra, extraName) {
     var tr = [];
     for (var i = 0; i < 3; ++i) {
+      if (extra) {
+        tr.push({ x: t, y: extra[i], name: extraName, mode: 'lines', xaxis: 'x' + ax(i),
+                  yaxis: 'y' + ax(i), legendgroup: 'extra', showlegend: i === 0,
+                  line: { color: C.emc, width: 1.5 } });
+      }
       tr.push({ x: t, y: flown[i], name: 'flown', mode: 'lines', xaxis: 'x' + ax(i),
                 yaxis: 'y' + ax(i), legendgroup: 'flown', showlegend: i === 0,
                 line: { color: C.flown } });
@@ -175,8 +181,10 @@ constexpr const char* kScript = R"html(
   plots.push(perAxis('velocity', 'Velocity vs reference', 'm/s', D.v, D.v_ref, vneg,
                      B.velocity_max_mps, 'reference'));
   plots.push(perAxis('acceleration',
-                     'Acceleration: flown (mean over each sample) vs commanded a_0', 'm/s²', D.a,
-                     D.a_ref, B.accel_min_mps2, B.accel_max_mps2, 'commanded'));
+                     'Acceleration: flown (mean over each sample) vs commanded a_0; ' +
+                     'EMC disturbance estimate D_hat', 'm/s²', D.a,
+                     D.a_ref, B.accel_min_mps2, B.accel_max_mps2, 'commanded',
+                     D.summary.disturbance_estimation ? D.d_hat : null, 'EMC D_hat'));
 
   // Roll, pitch (with references and +-tilt_max), tilt.
   var att = [], names = ['roll', 'pitch', 'tilt'];
@@ -211,6 +219,10 @@ constexpr const char* kScript = R"html(
   for (var j = 0; j < 3; ++j) {
     tq.push({ x: t, y: D.tau[j], name: 'tau_' + 'xyz'[j], mode: 'lines', xaxis: 'x' + ax(j),
               yaxis: 'y' + ax(j), showlegend: false, line: { color: C.flown } });
+  }
+  if (D.summary.disturbance_estimation) {
+    tq.push({ x: t, y: D.d_hat_yaw_torque, name: 'EMC yaw torque disturbance I_zz D_psi',
+              mode: 'lines', xaxis: 'x3', yaxis: 'y3', line: { color: C.emc } });
   }
   plots.push(Plotly.newPlot('torques', tq, grid(3, 'Body torques',
                             ['tau_x [N m]', 'tau_y [N m]', 'tau_z [N m]']), cfg));
@@ -289,6 +301,8 @@ json report_data(const flight::FlightConfig& config, const flight::FlightResult&
   d["tilt"] = series(s, [](const auto& r) { return r.tilt_deg; });
   d["thrust"] = series(s, [](const auto& r) { return r.thrust_N; });
   d["tau"] = axes(s, [](const auto& r) { return r.torque_body_Nm; });
+  d["d_hat"] = axes(s, [](const auto& r) { return r.disturbance_accel_local_mps2; });
+  d["d_hat_yaw_torque"] = series(s, [](const auto& r) { return r.disturbance_yaw_torque_Nm; });
   d["solve_time_us"] = series(s, [](const auto& r) { return r.solve_time_us; });
   const int n = config.vehicle.rotor_count;
   json f = json::array();

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <numbers>
 #include <sstream>
+#include <utility>
 
 #include "quadgnc/app/toml_reader.hpp"
 #include "quadgnc/error.hpp"
@@ -167,7 +168,14 @@ void read_reference(TableReader t, flight::ReferenceSettings& r, const std::stri
   t.finish();
 }
 
-void read_disturbances(TableReader t, sim::Disturbances& d) {
+void read_disturbances(TableReader t, sim::Disturbances& d, flight::ModelErrors& errors) {
+  for (auto [key, value] : {std::pair{"mass_error", &errors.mass_error},
+                            std::pair{"inertia_error", &errors.inertia_error}}) {
+    *value = t.number(key, *value, NumberCheck::kFinite);
+    if (*value <= -0.9 || *value > 10.0) {
+      t.fail(key, "must be a fraction in (-0.9, 10], got " + std::to_string(*value));
+    }
+  }
   if (auto f = t.vec3("force_local_n")) d.constant_force_local_N = *f;
   if (auto m = t.vec3("torque_body_nm")) d.constant_torque_body_Nm = *m;
   if (auto gusts = t.table("random_gusts"); gusts.present()) {
@@ -228,6 +236,17 @@ void read_control(TableReader t, control::CascadeParams& c) {
     if (!(z->minCoeff() > 0.0)) t.fail("attitude_zeta", "must be positive");
     c.attitude.gains.damping = *z;
   }
+  c.emc.enabled = t.boolean("disturbance_estimation", c.emc.enabled);
+  for (auto [key, value] : {std::pair{"emc_bandwidth_radps", &c.emc.translation_bandwidth_radps},
+                            std::pair{"emc_yaw_bandwidth_radps", &c.emc.yaw_bandwidth_radps}}) {
+    *value = t.number(key, *value, NumberCheck::kPositive);
+    if (*value > 50.0) {
+      t.fail(key,
+             "must not exceed 50 rad/s (the estimator must stay well below the attitude "
+             "loop and the motor lag), got " +
+                 std::to_string(*value));
+    }
+  }
   t.finish();
 }
 
@@ -272,7 +291,7 @@ flight::FlightConfig parse_scenario(std::string_view toml_text, const std::strin
 
   read_guidance(root.table("guidance"), c.guidance);
   read_reference(root.table("reference"), c.guidance.reference, base_dir);
-  read_disturbances(root.table("disturbances"), c.disturbances);
+  read_disturbances(root.table("disturbances"), c.disturbances, c.model_errors);
 
   read_control(root.table("control"), c.control);
 

@@ -1,18 +1,56 @@
 #include "quadgnc/control/cascade_controller.hpp"
 
+#include "quadgnc/control/flatness.hpp"
+
 namespace quadgnc::control {
 
 CascadeController::CascadeController(const CascadeParams& p)
-    : position_(p.position), attitude_(p.attitude) {}
+    : position_(p.position),
+      attitude_(p.attitude),
+      emc_on_(p.emc.enabled),
+      izz_kgm2_(p.attitude.inertia_kgm2(2, 2)) {
+  if (emc_on_) emc_ = EmcEstimator(p.emc, p.position.vehicle.gravity_mps2);
+}
+
+void CascadeController::reset() noexcept {
+  position_.reset();
+  emc_.restart();
+}
+
+Eigen::Vector3d CascadeController::disturbance_accel_local_mps2() const noexcept {
+  return emc_on_ && emc_.initialised() ? emc_.acceleration_disturbance_local_mps2()
+                                       : Eigen::Vector3d::Zero().eval();
+}
+
+double CascadeController::disturbance_yaw_torque_Nm() const noexcept {
+  return emc_on_ && emc_.initialised() ? izz_kgm2_ * emc_.yaw_disturbance_radps2() : 0.0;
+}
 
 ControlOutput CascadeController::update(const TrajectoryReference& ref,
                                         const VehicleStateEstimate& x, double dt_s) noexcept {
   ControlOutput out;
-  out.position = position_.update(ref, x.position_m, x.velocity_mps, x.q_local_body, dt_s);
+  const Eigen::Matrix3d R = x.q_local_body.normalized().toRotationMatrix();
+  if (emc_on_) {
+    const double yaw = yaw_of(R);
+    if (!emc_.initialised() && x.position_m.allFinite() && x.velocity_mps.allFinite()) {
+      const Eigen::Vector3d w_local = R * x.w_body;
+      emc_.reset(x.position_m, x.velocity_mps, yaw, w_local.z());
+    }
+    if (emc_.initialised()) emc_.correct(x.position_m, yaw);
+    out.disturbance_accel_local_mps2 = disturbance_accel_local_mps2();
+    out.disturbance_yaw_torque_Nm = disturbance_yaw_torque_Nm();
+  }
+  out.position = position_.update(ref, x.position_m, x.velocity_mps, x.q_local_body, dt_s,
+                                  out.disturbance_accel_local_mps2);
   out.attitude = attitude_.update(out.position.q_local_body_des, out.position.w_body_des,
                                   out.position.w_dot_body_des, x.q_local_body, x.w_body);
   out.thrust_N = out.position.thrust_N;
   out.torque_body_Nm = out.attitude.torque_body_Nm;
+  if (emc_on_ && emc_.initialised()) {
+    out.torque_body_Nm.z() -= out.disturbance_yaw_torque_Nm;
+    const double m = position_.params().vehicle.mass_kg;
+    emc_.predict(out.thrust_N / m * R.col(2), out.torque_body_Nm.z() / izz_kgm2_);
+  }
   return out;
 }
 

@@ -45,7 +45,7 @@ PositionController::PositionController(const PositionControllerParams& p) : para
 
 PositionCommand PositionController::update(const TrajectoryReference& ref, const Eigen::Vector3d& p,
                                            const Eigen::Vector3d& v, const Eigen::Quaterniond& q,
-                                           double dt) noexcept {
+                                           double dt, const Eigen::Vector3d& d_hat) noexcept {
   PositionCommand cmd;
   const auto& par = params_;
   const double m = par.vehicle.mass_kg;
@@ -62,7 +62,8 @@ PositionCommand PositionController::update(const TrajectoryReference& ref, const
   const Eigen::Vector3d ki = par.gains.ki_per_s3;
   const Eigen::Vector3d a_int = ki.cwiseProduct(integral_);
   const Eigen::Vector3d a_raw = ref.acceleration_mps2 + par.gains.kp_per_s2.cwiseProduct(e) +
-                                par.gains.kd_per_s.cwiseProduct(ref.velocity_mps - v) + a_int;
+                                par.gains.kd_per_s.cwiseProduct(ref.velocity_mps - v) + a_int -
+                                (d_hat.allFinite() ? d_hat : Eigen::Vector3d::Zero().eval());
   cmd.acceleration_raw_mps2 = a_raw;
 
   // Clamp the specific force u = a + g e_z to the envelope.

@@ -39,6 +39,7 @@ control::CascadeParams controller_params(const FlightConfig& c) {
   p.position.vehicle.gravity_mps2 = c.vehicle.gravity_mps2;
   p.position.vehicle.inertia_kgm2 = c.vehicle.inertia_kgm2;
   p.attitude.inertia_kgm2 = c.vehicle.inertia_kgm2;
+  p.emc.sample_time_s = 1.0 / c.simulation.physics_rate_hz;  // EMC runs every physics step
   // The controller's thrust envelope must fit inside what the rotors give.
   const double n = c.vehicle.rotor_count;
   p.position.thrust_max_N =
@@ -96,7 +97,8 @@ FlightResult fly(const FlightConfig& config, const ProgressFn& progress) {
 
   sim::SimulatorOptions sim_options;
   sim_options.rate_hz = config.simulation.physics_rate_hz;
-  sim::Simulator sim(config.vehicle, sim_options);
+  // The plant is the perturbed vehicle; guidance and control keep the nominal one.
+  sim::Simulator sim(config.true_vehicle(), sim_options);
   sim.set_disturbances(config.disturbances);
   sim::RigidBodyState x0;
   x0.p_local = config.initial.position_m;
@@ -148,6 +150,8 @@ FlightResult fly(const FlightConfig& config, const ProgressFn& progress) {
     const Eigen::Vector4d w = allocator.wrench(sim.rotor_forces_N());
     r.thrust_N = w[0];
     r.torque_body_Nm = w.tail<3>();
+    r.disturbance_accel_local_mps2 = controller.disturbance_accel_local_mps2();
+    r.disturbance_yaw_torque_Nm = controller.disturbance_yaw_torque_Nm();
   };
 
   for (int k = 0; k <= n_samples; ++k) {
@@ -256,6 +260,9 @@ FlightResult fly(const FlightConfig& config, const ProgressFn& progress) {
     }
     if (i == 0) S.time_to_target_s = result.samples[0].t_s;
   }
+  S.disturbance_estimation = controller.disturbance_estimation();
+  S.final_disturbance_accel_local_mps2 = last.disturbance_accel_local_mps2;
+  S.final_disturbance_yaw_torque_Nm = last.disturbance_yaw_torque_Nm;
   S.solve_time.count = static_cast<int>(solve_times.size());
   S.solve_time.median_us = percentile(solve_times, 0.5);
   S.solve_time.p99_us = percentile(solve_times, 0.99);

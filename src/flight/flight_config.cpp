@@ -1,6 +1,8 @@
 #include "quadgnc/flight/flight_config.hpp"
 
 #include <cmath>
+#include <string>
+#include <utility>
 
 #include "quadgnc/error.hpp"
 
@@ -18,8 +20,31 @@ const char* to_string(GuidanceMethod m) noexcept {
   return "unknown";
 }
 
+model::VehicleParams FlightConfig::true_vehicle() const {
+  model::VehicleParams v = vehicle;
+  v.mass_kg *= 1.0 + model_errors.mass_error;
+  v.inertia_kgm2 *= 1.0 + model_errors.inertia_error;
+  return v;
+}
+
 void FlightConfig::validate() const {
   vehicle.validate();
+  for (const auto& [value, field] :
+       {std::pair{model_errors.mass_error, "disturbances.mass_error"},
+        std::pair{model_errors.inertia_error, "disturbances.inertia_error"}}) {
+    if (!std::isfinite(value) || value <= -0.9 || value > 10.0) {
+      throw InputError(field,
+                       "must be a fraction in (-0.9, 10] (got " + std::to_string(value) + ")");
+    }
+  }
+  {
+    const model::VehicleParams t = true_vehicle();
+    if (t.rotor_count * t.rotor_force_max_N <= t.mass_kg * t.gravity_mps2) {
+      throw InputError("disturbances.mass_error", "the perturbed vehicle (" +
+                                                      std::to_string(t.mass_kg) +
+                                                      " kg) cannot hover with its rotors");
+    }
+  }
   const auto& s = simulation;
   if (!(s.duration_s > 0.0) || !std::isfinite(s.duration_s)) {
     throw InputError("simulation.duration_s", "must be positive and finite");

@@ -90,5 +90,47 @@ TEST(Scenario, ScalarOrVectorBounds) {
   EXPECT_DOUBLE_EQ(c.guidance.bounds.accel_max_mps2.z(), 3.0);
 }
 
+TEST(Scenario, EmcAndModelErrorKeys) {
+  const flight::FlightConfig d = parse_scenario(kValid, "test.toml");
+  EXPECT_TRUE(d.control.emc.enabled);  // the thesis flies EMC
+  EXPECT_DOUBLE_EQ(d.control.emc.translation_bandwidth_radps, 3.0);
+  EXPECT_DOUBLE_EQ(d.model_errors.mass_error, 0.0);
+  const flight::FlightConfig c =
+      parse_scenario(std::string(kValid) +
+                         "[control]\ndisturbance_estimation = false\nemc_bandwidth_radps = 2.5\n"
+                         "emc_yaw_bandwidth_radps = 1.5\n[disturbances]\nmass_error = 0.1\n"
+                         "inertia_error = -0.2\nforce_local_n = [0.5, 0, 0]\n",
+                     "test.toml");
+  EXPECT_FALSE(c.control.emc.enabled);
+  EXPECT_DOUBLE_EQ(c.control.emc.translation_bandwidth_radps, 2.5);
+  EXPECT_DOUBLE_EQ(c.control.emc.yaw_bandwidth_radps, 1.5);
+  EXPECT_DOUBLE_EQ(c.model_errors.mass_error, 0.1);
+  EXPECT_DOUBLE_EQ(c.model_errors.inertia_error, -0.2);
+  EXPECT_NEAR(c.true_vehicle().mass_kg, 1.1 * c.vehicle.mass_kg, 1e-12);
+  EXPECT_NEAR(c.true_vehicle().inertia_kgm2(2, 2), 0.8 * c.vehicle.inertia_kgm2(2, 2), 1e-15);
+}
+
+TEST(Scenario, BadEmcAndModelErrorValuesAreNamed) {
+  const std::string base(kValid);
+  const struct {
+    const char* text;
+    const char* field;
+  } cases[] = {
+      {"[control]\ndisturbance_estimation = 1\n", "control.disturbance_estimation"},
+      {"[control]\nemc_bandwidth_radps = 0\n", "control.emc_bandwidth_radps"},
+      {"[control]\nemc_bandwidth_radps = 80\n", "control.emc_bandwidth_radps"},
+      {"[control]\nemc_yaw_bandwidth_radps = -1\n", "control.emc_yaw_bandwidth_radps"},
+      {"[disturbances]\nmass_error = -0.95\n", "disturbances.mass_error"},
+      {"[disturbances]\nmass_error = nan\n", "disturbances.mass_error"},
+      {"[disturbances]\nmass_error = 'ten'\n", "disturbances.mass_error"},
+      {"[disturbances]\nmass_error = 2.0\n", "disturbances.mass_error"},  // cannot hover
+      {"[disturbances]\ninertia_error = 11\n", "disturbances.inertia_error"},
+  };
+  for (const auto& c : cases) {
+    const std::string msg = error_of(base + c.text);
+    EXPECT_NE(msg.find(c.field), std::string::npos) << c.text << " -> " << msg;
+  }
+}
+
 }  // namespace
 }  // namespace quadgnc::app

@@ -1,13 +1,28 @@
 #pragma once
 // The cascade the flight loop calls every physics step (1 kHz):
-// reference + estimated state -> position loop -> flatness -> attitude loop
-// -> total thrust (N, along body z) and body torques (N m). The flight layer
-// dispatches them to the rotors with model/allocation.
+// reference + estimated state -> [EMC disturbance estimate] -> position loop
+// -> flatness -> attitude loop -> total thrust (N, along body z) and body
+// torques (N m). The flight layer dispatches them to the rotors with
+// model/allocation.
+//
+// EMBEDDED MODEL CONTROL (emc.enabled, default on as in the thesis). One
+// step k, with the measured (true or navigation-estimated) state:
+//   1. the noise estimators compare the embedded models with the measured
+//      position and yaw (e = y - C x_hat, w = L e; emc_estimator.hpp);
+//   2. disturbance rejection (thesis 3.1.1): the position loop subtracts the
+//      estimated acceleration disturbance D_hat from its command, and the yaw
+//      torque gets -I_zz D_psi_hat;
+//   3. the embedded models advance with what was actually commanded: the
+//      specific force thrust / m_nominal along the current body z, and
+//      tau_z / I_zz,nominal.
+// With emc.enabled = false the same loop runs with D_hat = 0 (PD + FF).
+// The estimators start from the first measured state (or after reset()).
 //
 //   CascadeController ctl(CascadeParams{...});
 //   ControlOutput u = ctl.update(ref, {p, v, q, w}, 1e-3);
 //   // u.thrust_N, u.torque_body_Nm -> allocation
 #include "quadgnc/control/attitude_controller.hpp"
+#include "quadgnc/control/emc_estimator.hpp"
 #include "quadgnc/control/position_controller.hpp"
 
 namespace quadgnc::control {
@@ -15,6 +30,7 @@ namespace quadgnc::control {
 struct CascadeParams {
   PositionControllerParams position;
   AttitudeControllerParams attitude;
+  EmcParams emc;
 };
 
 /// Estimated state of the vehicle (local frame, body rates).
@@ -28,24 +44,41 @@ struct VehicleStateEstimate {
 struct ControlOutput {
   double thrust_N = 0.0;
   Eigen::Vector3d torque_body_Nm = Eigen::Vector3d::Zero();
+  /// EMC estimates used in this step (zero when off): acceleration
+  /// disturbance (local, m/s^2) and yaw torque disturbance I_zz D_psi (N m).
+  Eigen::Vector3d disturbance_accel_local_mps2 = Eigen::Vector3d::Zero();
+  double disturbance_yaw_torque_Nm = 0.0;
   PositionCommand position;  ///< diagnostics: desired attitude, clamps, status
   AttitudeCommand attitude;
 };
 
 class CascadeController {
  public:
-  /// Both parameter sets are taken as given (fill both from VehicleParams).
-  /// Throws InputError as the two loops' constructors do.
+  /// Both loop parameter sets are taken as given (fill both from
+  /// VehicleParams: they hold the NOMINAL mass and inertia the embedded
+  /// models use too). Throws InputError as the two loops' and the EMC
+  /// estimator's constructors do.
   explicit CascadeController(const CascadeParams& params = {});
+  /// noexcept, allocation-free. The estimators step once per call at
+  /// params.emc.sample_time_s (call at that rate).
   ControlOutput update(const TrajectoryReference& ref, const VehicleStateEstimate& x,
                        double dt_s) noexcept;
-  void reset() noexcept { position_.reset(); }
+  /// Clears the integral and restarts the estimators at the next update.
+  void reset() noexcept;
+  [[nodiscard]] bool disturbance_estimation() const noexcept { return emc_on_; }
   [[nodiscard]] PositionController& position() noexcept { return position_; }
   [[nodiscard]] const AttitudeController& attitude() const noexcept { return attitude_; }
+  [[nodiscard]] const EmcEstimator& emc() const noexcept { return emc_; }
+  /// Current estimates (zero when off or not started).
+  [[nodiscard]] Eigen::Vector3d disturbance_accel_local_mps2() const noexcept;
+  [[nodiscard]] double disturbance_yaw_torque_Nm() const noexcept;
 
  private:
   PositionController position_;
   AttitudeController attitude_;
+  EmcEstimator emc_;
+  bool emc_on_ = false;
+  double izz_kgm2_ = 0.0;
 };
 
 }  // namespace quadgnc::control

@@ -4,7 +4,11 @@
 // clamp to the tilt and thrust envelope and differential flatness to the
 // desired attitude, thrust, body rates and angular accelerations.
 //
-//     a_cmd = a_ref + Kp (p_ref - p) + Kd (v_ref - v) + Ki int (p_ref - p) dt
+//     a_cmd = a_ref + Kp (p_ref - p) + Kd (v_ref - v) + Ki int (p_ref - p) dt - D_hat
+//
+// D_hat is the estimated acceleration disturbance of Embedded Model Control
+// (emc_estimator.hpp; zero when disturbance estimation is off): subtracting
+// it before the clamp is the thesis's disturbance rejection (3.1.1).
 //
 // GAIN DESIGN. With the inner loops fast, each axis is a double integrator
 // e'' = -Kd e' - Kp e; we place it as a critically damped second order
@@ -102,10 +106,12 @@ class PositionController {
   /// One step. q_local_body: current (estimated) attitude, used for the
   /// thrust projection. dt_s > 0 advances the integral (0 leaves it alone).
   /// noexcept, allocation-free. A non-finite input gives status InvalidInput
-  /// and a hover command.
-  PositionCommand update(const TrajectoryReference& ref, const Eigen::Vector3d& p_local,
-                         const Eigen::Vector3d& v_local, const Eigen::Quaterniond& q_local_body,
-                         double dt_s) noexcept;
+  /// and a hover command. disturbance_local_mps2: D_hat, subtracted from the
+  /// command (a non-finite value is ignored).
+  PositionCommand update(
+      const TrajectoryReference& ref, const Eigen::Vector3d& p_local,
+      const Eigen::Vector3d& v_local, const Eigen::Quaterniond& q_local_body, double dt_s,
+      const Eigen::Vector3d& disturbance_local_mps2 = Eigen::Vector3d::Zero()) noexcept;
 
   void reset() noexcept { integral_.setZero(); }
   [[nodiscard]] const Eigen::Vector3d& integral() const noexcept { return integral_; }

@@ -4,9 +4,12 @@
 //
 //   every guidance sample t_k = k Ts:   guidance.update(state) -> a_0, plan
 //   every physics step (1 kHz):         reference_at(t) -> cascade controller
+//                                       (with EMC disturbance estimation)
 //                                       -> thrust, torques -> allocation
 //                                       -> rotor commands -> simulator.step
 //
+// The simulated vehicle is config.true_vehicle() (nominal + model_errors);
+// guidance and controller use the nominal config.vehicle.
 // One SampleRecord is kept per guidance sample; the summary is computed from
 // the records and from per-step peaks (tilt, thrust, rotor force), so a peak
 // between two samples is not missed.
@@ -46,6 +49,11 @@ struct SampleRecord {
   bool solved = false;
   bool infeasible = false;
   bool saturated = false;  ///< the allocation saturated during this sample
+  /// EMC estimates at t_k (zero with disturbance estimation off): the
+  /// acceleration disturbance D_hat (local, m/s^2) and the yaw torque
+  /// disturbance I_zz D_psi_hat (N m).
+  Eigen::Vector3d disturbance_accel_local_mps2 = Eigen::Vector3d::Zero();
+  double disturbance_yaw_torque_Nm = 0.0;
 };
 
 struct SolveTimeStats {
@@ -73,6 +81,10 @@ struct FlightSummary {
   int fallbacks = 0;
   int solver_retries = 0;  ///< solves that needed the regularised retry
   SolveTimeStats solve_time;
+  bool disturbance_estimation = false;  ///< EMC on
+  /// EMC estimates at the final sample (see SampleRecord).
+  Eigen::Vector3d final_disturbance_accel_local_mps2 = Eigen::Vector3d::Zero();
+  double final_disturbance_yaw_torque_Nm = 0.0;
   std::string status = "ok";  ///< "ok", or why the flight is not trustworthy
 };
 

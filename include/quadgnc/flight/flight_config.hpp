@@ -75,6 +75,16 @@ struct GuidanceSettings {
   ReferenceSettings reference;
 };
 
+/// Unmodelled vehicle errors (issue 7 item 4; scenario keys
+/// [disturbances] mass_error, inertia_error). The SIMULATED vehicle is the
+/// nominal one with mass (1 + mass_error) m and inertia (1 + inertia_error) I
+/// (a uniform scale keeps I physical); guidance, controller and embedded
+/// models keep the nominal `vehicle`, so the error is truly unmodelled.
+struct ModelErrors {
+  double mass_error = 0.0;     ///< fraction, > -0.9
+  double inertia_error = 0.0;  ///< fraction, > -0.9
+};
+
 struct FlightConfig {
   std::string name = "unnamed";
   model::VehicleParams vehicle;
@@ -83,14 +93,21 @@ struct FlightConfig {
   TargetSettings target;
   GuidanceSettings guidance;
   sim::Disturbances disturbances;
-  /// Controller gains and envelope. mass, inertia and gravity inside are
-  /// overwritten from `vehicle` when the flight is built.
+  ModelErrors model_errors;
+  /// Controller gains, envelope and EMC. mass, inertia and gravity inside
+  /// are overwritten from `vehicle` and emc.sample_time_s from the physics
+  /// rate when the flight is built.
   control::CascadeParams control;
 
   /// Cross-field checks (InputError naming the field): positive durations and
   /// rates, sample time a whole number of physics steps, target above ground
   /// and finite, arrival after departure, a target for TBVP/polynomial.
+  /// model_errors in (-0.9, 10] ("disturbances.mass_error",
+  /// "disturbances.inertia_error"; the perturbed vehicle must still hover).
   void validate() const;
+
+  /// The simulated vehicle: `vehicle` with model_errors applied.
+  [[nodiscard]] model::VehicleParams true_vehicle() const;
 };
 
 }  // namespace quadgnc::flight
