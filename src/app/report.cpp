@@ -58,7 +58,8 @@ constexpr const char* kBody = R"html(<h1 id="title">quadgnc flight report</h1>
 constexpr const char* kScript = R"html((function () {
   var D = JSON.parse(document.getElementById('data').textContent);
   var t = D.t, AX = QG.AX, cfg = QG.cfg;
-  var C = { flown: '#1f77b4', ref: '#ff7f0e', bound: QG.BOUND, limit: '#9467bd' };
+  var C = { flown: '#1f77b4', ref: '#ff7f0e', bound: QG.BOUND, limit: '#9467bd',
+            emc: '#2ca02c' };
   document.getElementById('title').textContent = 'quadgnc flight report: ' + D.name;
   document.getElementById('subtitle').textContent =
       'method ' + D.method + ', ' + t.length + ' samples of ' + D.limits.sample_time_s +
@@ -73,9 +74,14 @@ constexpr const char* kScript = R"html((function () {
   });
   var ax = QG.ax, grid = QG.grid;
   function hline(val, name, i, color) { return QG.hline(t[0], t[t.length - 1], val, name, i, color); }
-  function perAxis(id, title, unit, flown, ref, lo, hi, refName) {
+  function perAxis(id, title, unit, flown, ref, lo, hi, refName, extra, extraName) {
     var tr = [];
     for (var i = 0; i < 3; ++i) {
+      if (extra) {
+        tr.push({ x: t, y: extra[i], name: extraName, mode: 'lines', xaxis: 'x' + ax(i),
+                  yaxis: 'y' + ax(i), legendgroup: 'extra', showlegend: i === 0,
+                  line: { color: C.emc, width: 1.5 } });
+      }
       tr.push({ x: t, y: flown[i], name: 'flown', mode: 'lines', xaxis: 'x' + ax(i),
                 yaxis: 'y' + ax(i), legendgroup: 'flown', showlegend: i === 0,
                 line: { color: C.flown } });
@@ -117,8 +123,10 @@ constexpr const char* kScript = R"html((function () {
   plots.push(perAxis('velocity', 'Velocity vs reference', 'm/s', D.v, D.v_ref, vneg,
                      B.velocity_max_mps, 'reference'));
   plots.push(perAxis('acceleration',
-                     'Acceleration: flown (mean over each sample) vs commanded a_0', 'm/s²', D.a,
-                     D.a_ref, B.accel_min_mps2, B.accel_max_mps2, 'commanded'));
+                     'Acceleration: flown (mean over each sample) vs commanded a_0; ' +
+                     'EMC disturbance estimate D_hat', 'm/s²', D.a,
+                     D.a_ref, B.accel_min_mps2, B.accel_max_mps2, 'commanded',
+                     D.summary.disturbance_estimation ? D.d_hat : null, 'EMC D_hat'));
 
   // Roll, pitch (with references and +-tilt_max), tilt.
   var att = [], names = ['roll', 'pitch', 'tilt'];
@@ -153,6 +161,10 @@ constexpr const char* kScript = R"html((function () {
   for (var j = 0; j < 3; ++j) {
     tq.push({ x: t, y: D.tau[j], name: 'tau_' + 'xyz'[j], mode: 'lines', xaxis: 'x' + ax(j),
               yaxis: 'y' + ax(j), showlegend: false, line: { color: C.flown } });
+  }
+  if (D.summary.disturbance_estimation) {
+    tq.push({ x: t, y: D.d_hat_yaw_torque, name: 'EMC yaw torque disturbance I_zz D_psi',
+              mode: 'lines', xaxis: 'x3', yaxis: 'y3', line: { color: C.emc } });
   }
   plots.push(Plotly.newPlot('torques', tq, grid(3, 'Body torques',
                             ['tau_x [N m]', 'tau_y [N m]', 'tau_z [N m]']), cfg));
@@ -227,6 +239,8 @@ json report_data(const flight::FlightConfig& config, const flight::FlightResult&
   d["tilt"] = series(s, [](const auto& r) { return r.tilt_deg; });
   d["thrust"] = series(s, [](const auto& r) { return r.thrust_N; });
   d["tau"] = axes(s, [](const auto& r) { return r.torque_body_Nm; });
+  d["d_hat"] = axes(s, [](const auto& r) { return r.disturbance_accel_local_mps2; });
+  d["d_hat_yaw_torque"] = series(s, [](const auto& r) { return r.disturbance_yaw_torque_Nm; });
   d["solve_time_us"] = series(s, [](const auto& r) { return r.solve_time_us; });
   const int n = config.vehicle.rotor_count;
   json f = json::array();

@@ -29,7 +29,9 @@ TEST(TbvpFlight, ArrivesInHoverWithinFiveCentimetres) {
   EXPECT_GE(s.min_altitude_m, 0.0);
   // Hover until departure: nothing moved before 3 s.
   for (const auto& rec : r.samples) {
-    if (rec.t_s < 2.95) EXPECT_LT(rec.p_local.norm(), 1e-6) << rec.t_s;
+    if (rec.t_s < 2.95) {
+      EXPECT_LT(rec.p_local.norm(), 1e-6) << rec.t_s;
+    }
   }
   // The commanded accelerations never leave the envelope or the rate bound.
   EXPECT_LT(s.max_plan_violation, 1e-6);
