@@ -38,9 +38,10 @@
 //   - from above by the dynamics the embedded model leaves out: the attitude
 //     loop that realises the commanded tilt (10 rad/s, attitude_controller.hpp)
 //     and the motor lag (1/0.03 s = 33 rad/s): an estimator near them would
-//     read their transients as disturbance and feed them back; w well below
-//     the 10 rad/s inner control bandwidth keeps that interaction small
-//     (and filters navigation noise once the output comes from sensors);
+//     read their transients as disturbance and feed them back (the
+//     separation argument no longer holds there); w well below the 10 rad/s
+//     inner control bandwidth keeps that interaction small and filters
+//     navigation noise once the output comes from sensors;
 //   - from below by the disturbance bandwidth: constant wind and mass errors
 //     are DC, but 1-cosine gusts of 0.5-2 s have their energy up to
 //     ~2 pi / 2 s = 3 rad/s; the estimate should follow them, and it should
@@ -48,7 +49,22 @@
 //     position error a step disturbance causes is short-lived.
 // Default translation w = 3 rad/s (poles 2.4, 3, 3.75 rad/s: below the inner
 // loop by a factor > 3, above the position loop by 2.5); yaw w = 2 rad/s
-// (the yaw loop is wn = 4 rad/s). Measured in tests/flight/emc_flight_test.cpp.
+// (the yaw loop is wn = 4 rad/s).
+// MEASURED (scenarios/hover-wind.toml: 0.5 N wind + 10 % mass error applied
+// as a step at t = 0, true-state measurements; `quadgnc run`):
+//   w [rad/s]            1      2      3      5      8      12     30
+//   peak |p - p_t| [m]   0.49   0.36   0.28   0.19   0.13   0.094  0.047
+//   steady state [m]     4e-3   2e-4   6e-5   2e-5   1e-5   6e-6   3e-6
+// (PD alone: 0.72 m steady.) On true states the loop stays stable far above
+// the 10 rad/s bound (w = 30 tested; the thesis TBVP is unchanged to 0.1 mm
+// in final error for w = 1..30), so the bound above is a robustness margin,
+// not a stability limit: the estimate is essentially the second derivative
+// of the measured position low-passed at w, so navigation noise of sigma m
+// near w shows up as ~w^2 sigma m/s^2 in D_hat and in the tilt command; with
+// estimated states lower w first (key control.emc_bandwidth_radps).
+// Price of disturbance rejection: a 1-cosine gust (1.5 N, 2 s, hover) peaks
+// at 0.26 m with EMC against 0.33 m without, but the lagging estimate leaves
+// a tail after the gust (2.6 cm at 4 s after it against 1.1 cm).
 //
 // Allocation-free per step; run at the rate it was designed for (Ts).
 #include <Eigen/Core>
