@@ -135,9 +135,9 @@ constexpr const char* kScript = R"html(
   function perAxis(id, title, unit, flown, ref, lo, hi, refName, extra, extraName) {
     var tr = [];
     for (var i = 0; i < 3; ++i) {
-      if (extra) {
+      if (extra) {  // own right-hand axis: the bounds would flatten it
         tr.push({ x: t, y: extra[i], name: extraName, mode: 'lines', xaxis: 'x' + ax(i),
-                  yaxis: 'y' + ax(i), legendgroup: 'extra', showlegend: i === 0,
+                  yaxis: 'y' + (i + 4), legendgroup: 'extra', showlegend: i === 0,
                   line: { color: C.emc, width: 1.5 } });
       }
       tr.push({ x: t, y: flown[i], name: 'flown', mode: 'lines', xaxis: 'x' + ax(i),
@@ -149,9 +149,16 @@ constexpr const char* kScript = R"html(
       [hline(lo ? lo[i] : null, 'bound', i), hline(hi ? hi[i] : null, 'bound', i)]
           .forEach(function (b) { if (b) tr.push(b); });
     }
-    return Plotly.newPlot(id, tr, grid(3, title, AX.map(function (a) {
-      return a + ' [' + unit + ']';
-    })), cfg);
+    var L = grid(3, title, AX.map(function (a) { return a + ' [' + unit + ']'; }));
+    if (extra) {
+      L.margin.r = 70;
+      for (var j = 0; j < 3; ++j) {
+        L['yaxis' + (j + 4)] = { overlaying: 'y' + ax(j), side: 'right', showgrid: false,
+                                 zeroline: false, color: C.emc,
+                                 title: { text: extraName + ' [' + unit + ']' } };
+      }
+    }
+    return Plotly.newPlot(id, tr, L, cfg);
   }
   var B = D.bounds, Lm = D.limits, plots = [];
 
@@ -181,8 +188,10 @@ constexpr const char* kScript = R"html(
   plots.push(perAxis('velocity', 'Velocity vs reference', 'm/s', D.v, D.v_ref, vneg,
                      B.velocity_max_mps, 'reference'));
   plots.push(perAxis('acceleration',
-                     'Acceleration: flown (mean over each sample) vs commanded a_0; ' +
-                     'EMC disturbance estimate D_hat', 'm/s²', D.a,
+                     D.summary.disturbance_estimation
+                         ? 'Acceleration: flown (sample mean) vs commanded a_0; EMC D_hat (right)'
+                         : 'Acceleration: flown (mean over each sample) vs commanded a_0',
+                     'm/s²', D.a,
                      D.a_ref, B.accel_min_mps2, B.accel_max_mps2, 'commanded',
                      D.summary.disturbance_estimation ? D.d_hat : null, 'EMC D_hat'));
 

@@ -71,6 +71,17 @@ TEST(EmcFlight, HoverWithWindAndMassErrorOnVersusOff) {
   std::printf("steady-state |p - target| over t >= 12 s: EMC on %.3g m, off %.3f m\n", e_on, e_off);
 }
 
+TEST(EmcFlight, EstimatorIsDesignedForThePhysicsStep) {
+  // The noise estimators are discretised and pole-placed at the physics
+  // step, so the rejection does not depend on the rate.
+  for (double rate : {100.0, 2000.0}) {
+    FlightConfig c = hover_wind(true);
+    c.simulation.physics_rate_hz = rate;
+    const FlightResult r = fly(c);
+    EXPECT_LT(steady_error(r, 12.0), 0.03) << rate << " Hz";
+  }
+}
+
 TEST(EmcFlight, DisturbanceEstimateConvergesToNewton) {
   // In steady hover the true acceleration is zero: the thrust balances weight
   // and wind on the TRUE vehicle, f b3 = m_t g e_z - F. The embedded model is
