@@ -73,9 +73,16 @@ void Simulator::reset(const RigidBodyState& s, const model::RotorVector& f_rotor
   t_ = t_s;
   t0_ = t_s;
   steps_ = 0;
+  a_local_.setZero();
 }
 
 bool Simulator::on_ground() const noexcept { return opt_.ground_contact && x_.p_local.z() <= 0.0; }
+
+Eigen::Vector3d Simulator::specific_force_body() const {
+  Eigen::Vector3d f_local = a_local_;
+  if (opt_.gravity) f_local.z() += params_.gravity_mps2;
+  return x_.q_local_body.conjugate() * f_local;
+}
 
 double Simulator::rotational_energy_J() const { return 0.5 * x_.w_body.dot(I_ * x_.w_body); }
 
@@ -141,6 +148,7 @@ void Simulator::derivative(double t, const Packed& X, const Input& u, bool conta
 }
 
 void Simulator::integrate(const Input& u) {
+  const Eigen::Vector3d v_start = x_.v_local;
   bool contact = on_ground();
   if (contact && x_.v_local.z() < 0.0) x_.v_local.z() = 0.0;
   pack(X_);
@@ -162,6 +170,7 @@ void Simulator::integrate(const Input& u) {
     x_.p_local.z() = 0.0;
     if (x_.v_local.z() < 0.0) x_.v_local.z() = 0.0;
   }
+  a_local_ = (x_.v_local - v_start) / dt_;
   ++steps_;
   t_ = t0_ + static_cast<double>(steps_) * dt_;
 }

@@ -34,6 +34,13 @@
 // torque_body_Nm, at the centre of mass) directly, bypassing the rotors (whose
 // states are left unchanged), for open-loop replay: then
 //   m dv/dt = R_local_body force_body - m g e_z + F_dist + F_ground.
+//
+// Specific force (what an ideal accelerometer at the centre of mass reads):
+// after each step, f_body = R_local_body^T ((v_{k+1} - v_k) / dt + g e_z),
+// i.e. the step's mean non-gravity acceleration (rotor thrust, disturbance,
+// ground reaction) in the end-of-step body frame, as an IMU's delta-velocity
+// output over one sample. Attitude change within one 1 ms step (< 1 mrad at a
+// few rad/s) is neglected.
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
@@ -84,6 +91,11 @@ class Simulator {
   [[nodiscard]] double time_s() const noexcept { return t_; }
   [[nodiscard]] double dt_s() const noexcept { return dt_; }
   [[nodiscard]] long long step_count() const noexcept { return steps_; }
+  /// Mean acceleration over the last step, local frame (m/s^2); zero before the first step.
+  [[nodiscard]] const Eigen::Vector3d& acceleration_local() const noexcept { return a_local_; }
+  /// Specific force over the last step in the body frame (m/s^2), see the header note:
+  /// (0, 0, g) at rest on the ground or in hover.
+  [[nodiscard]] Eigen::Vector3d specific_force_body() const;
   /// True when the vehicle sits on the ground plane (z <= 0).
   [[nodiscard]] bool on_ground() const noexcept;
   [[nodiscard]] const model::Allocator& allocator() const noexcept { return alloc_; }
@@ -121,6 +133,7 @@ class Simulator {
   double t_ = 0.0;
   double t0_ = 0.0;
   long long steps_ = 0;
+  Eigen::Vector3d a_local_ = Eigen::Vector3d::Zero();
   // RK4 work space (fixed capacity; sized once).
   Packed X_, k1_, k2_, k3_, k4_, tmp_;
   Input input_;
