@@ -34,6 +34,12 @@ std::vector<std::string> log_columns(int rotor_count) {
   }
   add_vec(c, "d_hat", "mps2");
   c.emplace_back("d_hat_yaw_torque_nm");
+  add_vec(c, "p_est", "m");
+  add_vec(c, "v_est", "mps");
+  for (const char* s : {"roll_est_deg", "pitch_est_deg", "yaw_est_deg", "nav_position_error_m",
+                        "nav_attitude_error_deg"}) {
+    c.emplace_back(s);
+  }
   return c;
 }
 
@@ -46,7 +52,8 @@ void write_log_csv(const std::string& path, const flight::FlightResult& result, 
          "eq. 5.12 convention; torques in the body frame; f<i>_n the actual rotor forces; d_hat "
          "the "
          "EMC disturbance estimates at t (acceleration, local; yaw torque I_zz D_psi; 0 when "
-         "disturbance estimation is off).\n";
+         "disturbance estimation is off); p_est/v_est/*_est_deg the navigator's estimate at t (the "
+         "truth without sensors) and nav_*_error its error against the truth.\n";
   const auto cols = log_columns(rotor_count);
   for (std::size_t i = 0; i < cols.size(); ++i) out << (i ? "," : "") << cols[i];
   out << "\n";
@@ -78,6 +85,12 @@ void write_log_csv(const std::string& path, const flight::FlightResult& result, 
                         r.saturated ? 1 : 0);
     vec(r.disturbance_accel_local_mps2);
     num(r.disturbance_yaw_torque_Nm);
+    vec(r.p_est_local);
+    vec(r.v_est_local);
+    for (double v : {r.roll_est_deg, r.pitch_est_deg, r.yaw_est_deg, r.nav_position_error_m,
+                     r.nav_attitude_error_deg}) {
+      num(v);
+    }
     out << line << "\n";
   }
   if (!out) throw InputError("--out", "failed while writing '" + path + "'");
@@ -116,6 +129,13 @@ nlohmann::json summary_json(const flight::FlightResult& result) {
   const auto& d = s.final_disturbance_accel_local_mps2;
   j["final_disturbance_accel_mps2"] = {d.x(), d.y(), d.z()};
   j["final_disturbance_yaw_torque_nm"] = s.final_disturbance_yaw_torque_Nm;
+  j["navigation"] = s.navigation;
+  j["sensors"] = s.sensors;
+  j["nav_position_error_rms_m"] = s.nav_position_error_rms_m;
+  j["nav_position_error_max_m"] = s.nav_position_error_max_m;
+  j["nav_attitude_error_rms_deg"] = s.nav_attitude_error_rms_deg;
+  j["nav_attitude_error_max_deg"] = s.nav_attitude_error_max_deg;
+  j["gps_rejected"] = s.gps_rejected;
   j["status"] = s.status;
   return j;
 }
@@ -159,6 +179,13 @@ std::string human_summary(const flight::FlightResult& result) {
         d.x(), d.y(), d.z(), s.final_disturbance_yaw_torque_Nm);
   } else {
     out += "  EMC disturbance estimation off\n";
+  }
+  if (s.sensors) {
+    out += fmt::format(
+        "  navigation {}: position error rms {:.3f} m (peak {:.3f}), attitude error rms {:.2f} "
+        "deg (peak {:.2f}), GPS rejected {}\n",
+        s.navigation, s.nav_position_error_rms_m, s.nav_position_error_max_m,
+        s.nav_attitude_error_rms_deg, s.nav_attitude_error_max_deg, s.gps_rejected);
   }
   return out;
 }

@@ -90,6 +90,7 @@ constexpr const char* kBody = R"html(
 <div id="torques" class="fig"></div>
 <div id="rotors" class="fig small"></div>
 <div id="solve" class="fig small"></div>
+<div id="navigation" class="fig small"></div>
 <pre id="check">pending</pre>
 <script type="application/json" id="data">
 )html";
@@ -258,6 +259,22 @@ constexpr const char* kScript = R"html(
     yaxis: { title: { text: 'solve time [µs]' }, type: 'log' },
     xaxis: { title: { text: 't [s]' } }, margin: { t: 50, r: 20, b: 45, l: 70 } }, cfg));
 
+  // Navigation error (flights with sensors): |p_est - p| and the attitude error angle.
+  if (D.summary.sensors) {
+    var nv = [{ x: t, y: D.nav_position_error_m, name: 'position error [m]', mode: 'lines',
+                line: { color: C.flown } },
+              { x: t, y: D.nav_attitude_error_deg, name: 'attitude error [deg]', mode: 'lines',
+                yaxis: 'y2', line: { color: C.emc } }];
+    plots.push(Plotly.newPlot('navigation', nv, {
+      title: { text: 'Navigation error (' + D.summary.navigation + ' states flown)' },
+      yaxis: { title: { text: '|p_est - p| [m]' } },
+      yaxis2: { title: { text: 'attitude error [deg]' }, overlaying: 'y', side: 'right',
+                showgrid: false },
+      xaxis: { title: { text: 't [s]' } }, margin: { t: 50, r: 70, b: 45, l: 70 } }, cfg));
+  } else {
+    document.getElementById('navigation').style.display = 'none';
+  }
+
   function report(extra) {
     var gd = document.getElementById('traj3d'), tr = gd.data && gd.data[0];
     var n = tr ? tr.x.length : 0, fin = 'none';
@@ -313,6 +330,8 @@ json report_data(const flight::FlightConfig& config, const flight::FlightResult&
   d["d_hat"] = axes(s, [](const auto& r) { return r.disturbance_accel_local_mps2; });
   d["d_hat_yaw_torque"] = series(s, [](const auto& r) { return r.disturbance_yaw_torque_Nm; });
   d["solve_time_us"] = series(s, [](const auto& r) { return r.solve_time_us; });
+  d["nav_position_error_m"] = series(s, [](const auto& r) { return r.nav_position_error_m; });
+  d["nav_attitude_error_deg"] = series(s, [](const auto& r) { return r.nav_attitude_error_deg; });
   const int n = config.vehicle.rotor_count;
   json f = json::array();
   for (int i = 0; i < n; ++i) {

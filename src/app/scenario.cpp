@@ -1,5 +1,6 @@
 #include "quadgnc/app/scenario.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -250,6 +251,136 @@ void read_control(TableReader t, control::CascadeParams& c) {
   t.finish();
 }
 
+void read_sensors(TableReader t, sim::SensorSuiteConfig& s) {
+  s.seed = static_cast<std::uint64_t>(t.integer("seed", 1, 0, INT64_MAX));
+  using NC = NumberCheck;
+  {
+    auto a = t.table("accel");
+    auto& c = s.accel;
+    c.rate_hz = a.number("rate_hz", c.rate_hz, NC::kPositive);
+    c.noise_std_mps2 = a.number("noise_std_mps2", c.noise_std_mps2, NC::kNonNegative);
+    c.bias_mps2 = a.vec3("bias_mps2", c.bias_mps2);
+    c.bias_walk_mps2_per_sqrt_s =
+        a.number("bias_walk_mps2_per_sqrt_s", c.bias_walk_mps2_per_sqrt_s, NC::kNonNegative);
+    c.quantum_mps2 = a.number("quantum_mps2", c.quantum_mps2, NC::kNonNegative);
+    c.latency_s = a.number("latency_s", c.latency_s, NC::kNonNegative);
+    a.finish();
+  }
+  {
+    auto g = t.table("gyro");
+    auto& c = s.gyro;
+    c.rate_hz = g.number("rate_hz", c.rate_hz, NC::kPositive);
+    c.noise_std_radps = g.number("noise_std_radps", c.noise_std_radps, NC::kNonNegative);
+    c.bias_radps = g.vec3("bias_radps", c.bias_radps);
+    c.bias_walk_radps_per_sqrt_s =
+        g.number("bias_walk_radps_per_sqrt_s", c.bias_walk_radps_per_sqrt_s, NC::kNonNegative);
+    c.quantum_radps = g.number("quantum_radps", c.quantum_radps, NC::kNonNegative);
+    c.latency_s = g.number("latency_s", c.latency_s, NC::kNonNegative);
+    g.finish();
+  }
+  {
+    auto m = t.table("mag");
+    auto& c = s.mag;
+    c.rate_hz = m.number("rate_hz", c.rate_hz, NC::kPositive);
+    c.noise_std_uT = m.number("noise_std_ut", c.noise_std_uT, NC::kNonNegative);
+    c.bias_uT = m.vec3("bias_ut", c.bias_uT);
+    c.quantum_uT = m.number("quantum_ut", c.quantum_uT, NC::kNonNegative);
+    c.latency_s = m.number("latency_s", c.latency_s, NC::kNonNegative);
+    c.field_local_uT = m.vec3("field_local_ut", c.field_local_uT);
+    m.finish();
+  }
+  {
+    auto so = t.table("sonar");
+    auto& c = s.sonar;
+    c.rate_hz = so.number("rate_hz", c.rate_hz, NC::kPositive);
+    c.noise_std_m = so.number("noise_std_m", c.noise_std_m, NC::kNonNegative);
+    c.bias_m = so.number("bias_m", c.bias_m, NC::kFinite);
+    c.quantum_m = so.number("quantum_m", c.quantum_m, NC::kNonNegative);
+    c.latency_s = so.number("latency_s", c.latency_s, NC::kNonNegative);
+    c.min_range_m = so.number("min_range_m", c.min_range_m, NC::kNonNegative);
+    c.max_range_m = so.number("max_range_m", c.max_range_m, NC::kPositive);
+    so.finish();
+  }
+  {
+    auto g = t.table("gps");
+    auto& c = s.gps;
+    c.rate_hz = g.number("rate_hz", c.rate_hz, NC::kPositive);
+    c.position_noise_m = g.number("position_noise_m", c.position_noise_m, NC::kNonNegative);
+    c.velocity_noise_mps = g.number("velocity_noise_mps", c.velocity_noise_mps, NC::kNonNegative);
+    c.altitude_noise_m = g.number("altitude_noise_m", c.altitude_noise_m, NC::kNonNegative);
+    c.quantum_m = g.number("quantum_m", c.quantum_m, NC::kNonNegative);
+    c.latency_s = g.number("latency_s", c.latency_s, NC::kNonNegative);
+    g.finish();
+  }
+  t.finish();
+}
+
+void read_faults(TableReader t, std::optional<sim::SensorSuiteConfig>& sensors) {
+  if (!t.present()) return;
+  const std::vector<std::string> names = {"accel", "gyro", "mag", "sonar", "gps"};
+  auto sensor_of = [&](TableReader& f) {
+    const std::string name = f.string("sensor", "", names);
+    if (name.empty()) f.fail("sensor", "is required (one of accel, gyro, mag, sonar, gps)");
+    if (!sensors) throw InputError(f.path(), "a sensor fault needs a [sensors] table");
+    return *sim::sensor_from_name(name);
+  };
+  for (auto& f : t.tables("dropout")) {
+    const sim::SensorId id = sensor_of(f);
+    const double start = f.number("start_s", 0.0, NumberCheck::kNonNegative);
+    auto duration = f.number("duration_s", NumberCheck::kPositive);
+    if (!duration) f.fail("duration_s", "is required");
+    f.finish();
+    sensors->faults_of(id).add_dropout(start, *duration, f.path());
+  }
+  for (auto& f : t.tables("stuck")) {
+    const sim::SensorId id = sensor_of(f);
+    auto start = f.number("start_s", NumberCheck::kNonNegative);
+    if (!start) f.fail("start_s", "is required");
+    f.finish();
+    auto& faults = sensors->faults_of(id);
+    faults.stuck_from_s = std::min(faults.stuck_from_s, *start);
+  }
+  t.finish();
+}
+
+void read_navigation(TableReader t, flight::NavigationSettings& n) {
+  if (auto mode = t.string("mode")) {
+    if (*mode != "estimated" && *mode != "truth") {
+      t.fail("mode", "must be \"estimated\" or \"truth\", got \"" + *mode + "\"");
+    }
+    n.mode =
+        *mode == "estimated" ? flight::NavigationMode::kEstimated : flight::NavigationMode::kTruth;
+  }
+  using NC = NumberCheck;
+  n.alignment_s = t.number("alignment_s", n.alignment_s, NC::kNonNegative);
+  n.gps_position_std_m = t.number("gps_position_std_m", NC::kPositive);
+  n.gps_velocity_std_mps = t.number("gps_velocity_std_mps", NC::kPositive);
+  n.gps_altitude_std_m = t.number("gps_altitude_std_m", NC::kPositive);
+  n.sonar_std_m = t.number("sonar_std_m", NC::kPositive);
+  auto& e = n.params.ekf;
+  if (auto h = t.number("heading_std_deg", NC::kPositive)) e.heading_std_rad = *h * kDeg;
+  for (auto [key, value] :
+       {std::pair{"accel_noise_density_mps2_per_sqrt_hz", &e.accel_noise_density_mps2_per_sqrt_hz},
+        std::pair{"gyro_noise_density_radps_per_sqrt_hz", &e.gyro_noise_density_radps_per_sqrt_hz},
+        std::pair{"gate_chi2_1dof", &e.gate_chi2_1dof},
+        std::pair{"gate_chi2_2dof", &e.gate_chi2_2dof}}) {
+    *value = t.number(key, *value, NC::kPositive);
+  }
+  for (auto [key, value] :
+       {std::pair{"accel_bias_walk_mps2_per_sqrt_s", &e.accel_bias_walk_mps2_per_sqrt_s},
+        std::pair{"gyro_bias_walk_radps_per_sqrt_s", &e.gyro_bias_walk_radps_per_sqrt_s},
+        std::pair{"position_walk_m_per_sqrt_s", &e.position_walk_m_per_sqrt_s}}) {
+    *value = t.number(key, *value, NC::kNonNegative);
+  }
+  for (auto [key, value] : {std::pair{"gps_max_position_gain", &e.gps_max_position_gain},
+                            std::pair{"gps_max_velocity_gain", &e.gps_max_velocity_gain}}) {
+    *value = t.number(key, *value, NC::kPositive);
+    if (*value > 1.0) t.fail(key, "must be in (0, 1], got " + std::to_string(*value));
+  }
+  e.use_gps_altitude = t.boolean("use_gps_altitude", e.use_gps_altitude);
+  t.finish();
+}
+
 }  // namespace
 
 flight::FlightConfig parse_scenario(std::string_view toml_text, const std::string& source_name,
@@ -294,6 +425,12 @@ flight::FlightConfig parse_scenario(std::string_view toml_text, const std::strin
   read_disturbances(root.table("disturbances"), c.disturbances, c.model_errors);
 
   read_control(root.table("control"), c.control);
+  if (auto sensors = root.table("sensors"); sensors.present()) {
+    c.sensors.emplace();
+    read_sensors(sensors, *c.sensors);
+  }
+  read_faults(root.table("faults"), c.sensors);
+  read_navigation(root.table("navigation"), c.navigation);
 
   root.finish();
   c.validate();

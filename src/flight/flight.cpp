@@ -3,12 +3,15 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <optional>
 
 #include "quadgnc/control/cascade_controller.hpp"
 #include "quadgnc/control/flatness.hpp"
 #include "quadgnc/error.hpp"
 #include "quadgnc/guidance/polynomial_guidance.hpp"
 #include "quadgnc/model/allocation.hpp"
+#include "quadgnc/nav/navigator.hpp"
+#include "quadgnc/sim/sensors.hpp"
 #include "quadgnc/sim/simulator.hpp"
 
 namespace quadgnc::flight {
@@ -46,6 +49,50 @@ control::CascadeParams controller_params(const FlightConfig& c) {
       std::min(p.position.thrust_max_N, 0.9 * n * c.vehicle.rotor_force_max_N);
   p.position.thrust_min_N = std::max(p.position.thrust_min_N, n * c.vehicle.rotor_force_min_N);
   return p;
+}
+
+/// Hands each sample the sensors delivered in the last update to the navigator.
+void feed_navigator(const sim::SensorSuite& s, nav::Navigator& n) {
+  if (s.gyro().fresh) n.imu(s.gyro().t_sample_s, s.gyro().value, s.accel().value);
+  if (s.mag().fresh) n.magnetometer(s.mag().value);
+  if (s.sonar().fresh) n.sonar(s.sonar().t_sample_s, s.sonar().value(0));
+  if (s.gps().fresh) {
+    const auto& y = s.gps().value;
+    nav::GpsFix fix;
+    fix.p_xy_local = y.head<2>();
+    fix.z_local = y(2);
+    fix.v_xy_local = y.tail<2>();
+    n.gps(s.gps().t_sample_s, fix);
+  }
+}
+
+/// Pre-flight stationary alignment: the vehicle held at x0 from -duration_s
+/// to 0; static (TRIAD) attitude from the first accelerometer and
+/// magnetometer samples, then zero-velocity updates at 100 Hz.
+void align_on_pad(const sim::RigidBodyState& x0, double gravity_mps2, double duration_s, double dt,
+                  const Eigen::Vector3d& field_local, sim::SensorSuite& s, nav::Navigator& n) {
+  const Eigen::Vector3d f_static =
+      x0.q_local_body.conjugate() * Eigen::Vector3d(0, 0, gravity_mps2);
+  const long long steps = std::llround(duration_s / dt);
+  bool started = false, have_accel = false, have_mag = false;
+  Eigen::Vector3d accel = Eigen::Vector3d::Zero(), mag = Eigen::Vector3d::Zero();
+  const int zupt_every = std::max(1, static_cast<int>(std::lround(0.01 / dt)));
+  for (long long i = 1; i <= steps; ++i) {
+    const double t = -duration_s + static_cast<double>(i) * dt;
+    s.update(t, x0, f_static);
+    if (!started) {
+      if (s.accel().fresh) accel = s.accel().value, have_accel = true;
+      if (s.mag().fresh) mag = s.mag().value, have_mag = true;
+      if (have_accel && have_mag) {
+        n.reset(t, x0.p_local, x0.v_local, nav::align_static(accel, mag, field_local));
+        started = true;
+      }
+      continue;
+    }
+    feed_navigator(s, n);
+    if (i % zupt_every == 0) n.stationary(x0.p_local);
+  }
+  if (!started) n.reset(0.0, x0.p_local, x0.v_local, x0.q_local_body);
 }
 
 double plan_step_violation(const guidance::GuidanceBounds& b, const Eigen::Vector3d& a,
@@ -111,6 +158,31 @@ FlightResult fly(const FlightConfig& config, const ProgressFn& progress) {
   sim.reset(x0, f_hover, 0.0);
 
   control::CascadeController controller(controller_params(config));
+
+  // Sensors and navigation.
+  const bool on_estimate = config.flies_on_estimate();
+  std::optional<sim::SensorSuite> sensors;
+  std::optional<nav::Navigator> navigator;
+  if (config.sensors) {
+    const bool moving_start = config.initial.velocity_mps.norm() > 0.0;
+    const double align_s = moving_start ? 0.0 : config.navigation.alignment_s;
+    sensors.emplace(*config.sensors, -align_s);
+    navigator.emplace(config.navigator_params());
+    if (align_s > 0.0) {
+      align_on_pad(x0, config.vehicle.gravity_mps2, align_s, sim.dt_s(),
+                   config.sensors->mag.field_local_uT, *sensors, *navigator);
+    } else {
+      navigator->reset(0.0, x0.p_local, x0.v_local, x0.q_local_body);
+    }
+  }
+  auto estimate = [&]() -> control::VehicleStateEstimate {
+    if (on_estimate) {
+      const nav::NavState& e = navigator->state();
+      return {e.p_local, e.v_local, e.q_local_body, e.w_body};
+    }
+    const auto& x = sim.state();
+    return {x.p_local, x.v_local, x.q_local_body, x.w_body};
+  };
   const model::Allocator& allocator = sim.allocator();
   const control::FlatnessParams flat{config.vehicle.mass_kg, config.vehicle.gravity_mps2,
                                      config.vehicle.inertia_kgm2};
@@ -152,15 +224,43 @@ FlightResult fly(const FlightConfig& config, const ProgressFn& progress) {
     r.torque_body_Nm = w.tail<3>();
     r.disturbance_accel_local_mps2 = controller.disturbance_accel_local_mps2();
     r.disturbance_yaw_torque_Nm = controller.disturbance_yaw_torque_Nm();
+    r.p_est_local = x.p_local;
+    r.v_est_local = x.v_local;
+    r.roll_est_deg = r.roll_deg;
+    r.pitch_est_deg = r.pitch_deg;
+    r.yaw_est_deg = r.yaw_deg;
+    if (navigator) {
+      const nav::NavState& e = navigator->state();
+      r.p_est_local = e.p_local;
+      r.v_est_local = e.v_local;
+      const Eigen::Matrix3d Re = e.q_local_body.toRotationMatrix();
+      thesis_angles(Re.col(2), roll, pitch);
+      r.roll_est_deg = roll * kRadToDeg;
+      r.pitch_est_deg = pitch * kRadToDeg;
+      r.yaw_est_deg = control::yaw_of(Re) * kRadToDeg;
+      r.nav_position_error_m = (e.p_local - x.p_local).norm();
+      r.nav_attitude_error_deg =
+          Eigen::AngleAxisd(e.q_local_body.conjugate() * x.q_local_body).angle() * kRadToDeg;
+    }
   };
+  double sq_nav_p = 0.0, sq_nav_att = 0.0;
 
   for (int k = 0; k <= n_samples; ++k) {
     SampleRecord rec;
     observe_state(rec);
     guidance::GuidanceInput in;
     in.t_s = rec.t_s;
-    in.p_local = rec.p_local;
-    in.v_local = rec.v_local;
+    in.p_local = rec.p_est_local;  // the truth unless flying on the estimate
+    in.v_local = rec.v_est_local;
+    if (!on_estimate) {
+      in.p_local = rec.p_local;
+      in.v_local = rec.v_local;
+    }
+    sq_nav_p += rec.nav_position_error_m * rec.nav_position_error_m;
+    sq_nav_att += rec.nav_attitude_error_deg * rec.nav_attitude_error_deg;
+    S.nav_position_error_max_m = std::max(S.nav_position_error_max_m, rec.nav_position_error_m);
+    S.nav_attitude_error_max_deg =
+        std::max(S.nav_attitude_error_max_deg, rec.nav_attitude_error_deg);
     in.a_prev_local = a_cmd_prev;
     const guidance::GuidanceStep step = guid->update(in);
     const guidance::FlatOutputs ref0 = guid->reference_at(rec.t_s);
@@ -208,9 +308,7 @@ FlightResult fly(const FlightConfig& config, const ProgressFn& progress) {
       tr.jerk_mps3 = ref.jerk_local;
       tr.snap_mps4 = ref.snap_local;
       tr.yaw_rad = ref.yaw_rad;
-      const auto& x = sim.state();
-      control::VehicleStateEstimate est{x.p_local, x.v_local, x.q_local_body, x.w_body};
-      const control::ControlOutput u = controller.update(tr, est, dt);
+      const control::ControlOutput u = controller.update(tr, estimate(), dt);
       Eigen::Vector4d wrench;
       wrench << u.thrust_N, u.torque_body_Nm;
       model::AllocationReport report;
@@ -220,6 +318,10 @@ FlightResult fly(const FlightConfig& config, const ProgressFn& progress) {
         S.saturation_time_s += dt;
       }
       sim.step(f_cmd);
+      if (sensors) {
+        sensors->update(sim.time_s(), sim.state(), sim.specific_force_body());
+        feed_navigator(*sensors, *navigator);
+      }
 
       const auto& xs = sim.state();
       if (!xs.p_local.allFinite() || !xs.v_local.allFinite() || !xs.w_body.allFinite()) {
@@ -261,6 +363,15 @@ FlightResult fly(const FlightConfig& config, const ProgressFn& progress) {
     if (i == 0) S.time_to_target_s = result.samples[0].t_s;
   }
   S.disturbance_estimation = controller.disturbance_estimation();
+  S.sensors = sensors.has_value();
+  S.navigation = on_estimate ? "estimated" : "truth";
+  const double n_rec = static_cast<double>(result.samples.size());
+  S.nav_position_error_rms_m = std::sqrt(sq_nav_p / n_rec);
+  S.nav_attitude_error_rms_deg = std::sqrt(sq_nav_att / n_rec);
+  if (navigator) {
+    S.gps_rejected = navigator->ekf().stats(nav::Correction::kGpsPosition).rejected +
+                     navigator->ekf().stats(nav::Correction::kGpsVelocity).rejected;
+  }
   S.final_disturbance_accel_local_mps2 = last.disturbance_accel_local_mps2;
   S.final_disturbance_yaw_torque_Nm = last.disturbance_yaw_torque_Nm;
   S.solve_time.count = static_cast<int>(solve_times.size());

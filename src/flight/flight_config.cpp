@@ -1,5 +1,6 @@
 #include "quadgnc/flight/flight_config.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <utility>
@@ -18,6 +19,37 @@ const char* to_string(GuidanceMethod m) noexcept {
       return "tracking";
   }
   return "unknown";
+}
+
+const char* to_string(NavigationMode m) noexcept {
+  return m == NavigationMode::kEstimated ? "estimated" : "truth";
+}
+
+bool FlightConfig::flies_on_estimate() const {
+  return navigation.mode.value_or(sensors ? NavigationMode::kEstimated : NavigationMode::kTruth) ==
+         NavigationMode::kEstimated;
+}
+
+nav::NavigatorParams FlightConfig::navigator_params() const {
+  nav::NavigatorParams p = navigation.params;
+  if (!sensors) return p;
+  const sim::SensorSuiteConfig& s = *sensors;
+  auto with_quantum = [](double sigma, double q) {
+    return std::sqrt(sigma * sigma + q * q / 12.0);
+  };
+  auto floor = [](double v) { return std::max(v, 1e-4); };  // an exact sensor still has a finite R
+  p.imu_rate_hz = s.gyro.rate_hz;
+  p.ekf.gravity_mps2 = vehicle.gravity_mps2;
+  p.ekf.field_local = s.mag.field_local_uT;
+  p.ekf.gps_position_std_m = floor(navigation.gps_position_std_m.value_or(
+      with_quantum(s.gps.position_noise_m, s.gps.quantum_m)));
+  p.ekf.gps_velocity_std_mps = floor(navigation.gps_velocity_std_mps.value_or(
+      with_quantum(s.gps.velocity_noise_mps, s.gps.quantum_m)));
+  p.ekf.gps_altitude_std_m = floor(navigation.gps_altitude_std_m.value_or(
+      with_quantum(s.gps.altitude_noise_m, s.gps.quantum_m)));
+  p.ekf.sonar_std_m = floor(navigation.sonar_std_m.value_or(
+      with_quantum(s.sonar.noise_std_m, s.sonar.quantum_m) + std::abs(s.sonar.bias_m)));
+  return p;
 }
 
 model::VehicleParams FlightConfig::true_vehicle() const {
@@ -45,6 +77,24 @@ void FlightConfig::validate() const {
                                                       " kg) cannot hover with its rotors");
     }
   }
+  if (sensors) {
+    sensors->validate();
+    for (const auto& [rate, field] : {std::pair{sensors->accel.rate_hz, "sensors.accel.rate_hz"},
+                                      std::pair{sensors->gyro.rate_hz, "sensors.gyro.rate_hz"}}) {
+      if (rate > simulation.physics_rate_hz + 1e-9) {
+        throw InputError(field, "must not exceed simulation.physics_rate_hz (" +
+                                    std::to_string(simulation.physics_rate_hz) + ")");
+      }
+    }
+  }
+  if (navigation.mode == NavigationMode::kEstimated && !sensors) {
+    throw InputError("navigation.mode", "\"estimated\" needs a [sensors] table");
+  }
+  if (!std::isfinite(navigation.alignment_s) || navigation.alignment_s < 0.0 ||
+      navigation.alignment_s > 60.0) {
+    throw InputError("navigation.alignment_s", "must be in [0, 60] s");
+  }
+  if (sensors) navigator_params().validate();
   const auto& s = simulation;
   if (!(s.duration_s > 0.0) || !std::isfinite(s.duration_s)) {
     throw InputError("simulation.duration_s", "must be positive and finite");

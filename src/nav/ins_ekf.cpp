@@ -266,3 +266,23 @@ bool InsEkf::correct_magnetometer(const Eigen::Vector3d& mag_body) {
 }
 
 }  // namespace quadgnc::nav
+
+namespace quadgnc::nav {
+
+void InsEkf::correct_stationary(const Eigen::Vector3d& p, double sp, double sv) {
+  Eigen::Matrix<double, 6, kErrorStates> H = Eigen::Matrix<double, 6, kErrorStates>::Zero();
+  H.block<6, 6>(0, 0).setIdentity();
+  Eigen::Matrix<double, 6, 1> y;
+  y << p - p_, -v_;
+  Eigen::Matrix<double, 6, 6> R = Eigen::Matrix<double, 6, 6>::Zero();
+  R.diagonal() << sp * sp, sp * sp, sp * sp, sv * sv, sv * sv, sv * sv;
+  // Not gated (a constraint, not a sensor) and not counted in the statistics.
+  const Eigen::Matrix<double, kErrorStates, 6> PHt = P_ * H.transpose();
+  const Eigen::Matrix<double, 6, 6> S = H * PHt + R;
+  const Eigen::Matrix<double, kErrorStates, 6> K = PHt * S.inverse();
+  inject(K * y, 0);
+  F_ = Matrix15d::Identity() - K * H;
+  P_ = (F_ * P_ * F_.transpose() + K * R * K.transpose()).eval();
+}
+
+}  // namespace quadgnc::nav

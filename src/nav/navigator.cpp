@@ -82,6 +82,11 @@ void Navigator::sonar(double t_sample_s, double range_m) {
   publish();
 }
 
+void Navigator::stationary(const Eigen::Vector3d& p, double sp, double sv) {
+  ekf_.correct_stationary(p, sp, sv);
+  publish();
+}
+
 void Navigator::publish() noexcept {
   state_.t_s = t_imu_;
   state_.p_local = ekf_.p_local();

@@ -160,7 +160,7 @@ bool SensorSuite::Clock::due(double t_s) noexcept {
   return true;
 }
 
-SensorSuite::SensorSuite(const SensorSuiteConfig& config) : cfg_(config) {
+SensorSuite::SensorSuite(const SensorSuiteConfig& config, double t0_s) : cfg_(config) {
   cfg_.validate();
   for (int i = 0; i < kSensorCount; ++i) {
     rng_[static_cast<std::size_t>(i)].seed(mix(cfg_.seed * 16u + static_cast<std::uint64_t>(i)));
@@ -172,6 +172,9 @@ SensorSuite::SensorSuite(const SensorSuiteConfig& config) : cfg_(config) {
   mag_.clock.rate_hz = cfg_.mag.rate_hz;
   sonar_.clock.rate_hz = cfg_.sonar.rate_hz;
   gps_.clock.rate_hz = cfg_.gps.rate_hz;
+  for (Clock* c : {&accel_.clock, &gyro_.clock, &mag_.clock, &sonar_.clock, &gps_.clock}) {
+    c->next = static_cast<long long>(std::ceil(t0_s * c->rate_hz - kTimeEps));
+  }
 }
 
 double SensorSuite::gauss(SensorId id) noexcept {

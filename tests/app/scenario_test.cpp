@@ -134,3 +134,94 @@ TEST(Scenario, BadEmcAndModelErrorValuesAreNamed) {
 
 }  // namespace
 }  // namespace quadgnc::app
+
+namespace quadgnc::app {
+namespace {
+
+TEST(Scenario, SensorsNavigationAndFaultKeys) {
+  const flight::FlightConfig none = parse_scenario(kValid, "test.toml");
+  EXPECT_FALSE(none.sensors.has_value());
+  EXPECT_FALSE(none.flies_on_estimate());
+  const flight::FlightConfig c = parse_scenario(std::string(kValid) + R"(
+[sensors]
+seed = 7
+[sensors.gps]
+rate_hz = 10
+position_noise_m = 0.5
+latency_s = 0.1
+[sensors.gyro]
+bias_radps = [0.01, 0.0, -0.01]
+[sensors.mag]
+field_local_ut = [20, 0, -40]
+[sensors.sonar]
+max_range_m = 7.5
+[navigation]
+alignment_s = 2.0
+heading_std_deg = 3.0
+[[faults.dropout]]
+sensor = "gps"
+start_s = 5
+duration_s = 5
+[[faults.dropout]]
+sensor = "gps"
+start_s = 12
+duration_s = 1
+[[faults.stuck]]
+sensor = "gyro"
+start_s = 8
+)",
+                                                "test.toml");
+  ASSERT_TRUE(c.sensors.has_value());
+  EXPECT_TRUE(c.flies_on_estimate());  // estimated is the default with sensors
+  EXPECT_EQ(c.sensors->seed, 7u);
+  EXPECT_DOUBLE_EQ(c.sensors->gps.rate_hz, 10.0);
+  EXPECT_DOUBLE_EQ(c.sensors->gps.position_noise_m, 0.5);
+  EXPECT_DOUBLE_EQ(c.sensors->gyro.bias_radps.z(), -0.01);
+  EXPECT_DOUBLE_EQ(c.sensors->mag.field_local_uT.x(), 20.0);
+  EXPECT_DOUBLE_EQ(c.sensors->sonar.max_range_m, 7.5);
+  EXPECT_DOUBLE_EQ(c.navigation.alignment_s, 2.0);
+  const auto& gps = c.sensors->faults_of(sim::SensorId::kGps);
+  EXPECT_EQ(gps.dropout_count, 2);
+  EXPECT_TRUE(gps.dropped(7.0));
+  EXPECT_FALSE(gps.dropped(10.5));
+  EXPECT_TRUE(gps.dropped(12.5));
+  EXPECT_DOUBLE_EQ(c.sensors->faults_of(sim::SensorId::kGyroscope).stuck_from_s, 8.0);
+  // The navigator's measurement noise follows the sensors.
+  EXPECT_NEAR(c.navigator_params().ekf.gps_position_std_m, 0.5, 1e-4);
+  const flight::FlightConfig truth =
+      parse_scenario(std::string(kValid) + "[sensors]\n[navigation]\nmode = \"truth\"\n", "t.toml");
+  EXPECT_FALSE(truth.flies_on_estimate());
+}
+
+TEST(Scenario, BadSensorNavigationAndFaultValuesAreNamed) {
+  const std::string base = std::string(kValid) + "[sensors]\n";
+  EXPECT_NE(error_of(base + "[sensors.gps]\nrate_hz = -5\n").find("sensors.gps.rate_hz"),
+            std::string::npos);
+  EXPECT_NE(error_of(base + "[sensors.accel]\nnoise_std = 1\n").find("sensors.accel.noise_std"),
+            std::string::npos);
+  EXPECT_NE(error_of(base + "[sensors.gyro]\nrate_hz = 5000\n").find("sensors.gyro.rate_hz"),
+            std::string::npos);  // above the 1 kHz physics rate
+  EXPECT_NE(
+      error_of(base + "[sensors.sonar]\nmax_range_m = 0.1\n").find("sensors.sonar.max_range_m"),
+      std::string::npos);
+  EXPECT_NE(error_of(base + "[navigation]\nmode = \"dead-reckoning\"\n").find("navigation.mode"),
+            std::string::npos);
+  EXPECT_NE(error_of(std::string(kValid) + "[navigation]\nmode = \"estimated\"\n")
+                .find("navigation.mode"),
+            std::string::npos);  // estimated without sensors
+  EXPECT_NE(error_of(base + "[navigation]\ngps_max_position_gain = 2\n")
+                .find("navigation.gps_max_position_gain"),
+            std::string::npos);
+  EXPECT_NE(error_of(base + "[[faults.dropout]]\nsensor = \"lidar\"\nduration_s = 1\n")
+                .find("faults.dropout"),
+            std::string::npos);
+  EXPECT_NE(
+      error_of(base + "[[faults.dropout]]\nsensor = \"gps\"\nstart_s = 1\n").find("duration_s"),
+      std::string::npos);
+  EXPECT_NE(error_of(std::string(kValid) + "[[faults.stuck]]\nsensor = \"gps\"\nstart_s = 1\n")
+                .find("needs a [sensors] table"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace quadgnc::app

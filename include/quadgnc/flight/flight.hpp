@@ -10,6 +10,13 @@
 //
 // The simulated vehicle is config.true_vehicle() (nominal + model_errors);
 // guidance and controller use the nominal config.vehicle.
+// With sensors ([sensors]): after every physics step the simulator's true
+// state feeds the sensor suite, and each delivered sample feeds the navigator
+// (IMU at its rate, magnetometer, sonar, GPS with their latencies). With
+// navigation "estimated" the guidance and the controller see only the
+// navigator's estimate; before t = 0 a stationary alignment of
+// navigation.alignment_s runs with the vehicle held on its initial state.
+//
 // One SampleRecord is kept per guidance sample; the summary is computed from
 // the records and from per-step peaks (tilt, thrust, rotor force), so a peak
 // between two samples is not missed.
@@ -54,6 +61,12 @@ struct SampleRecord {
   /// disturbance I_zz D_psi_hat (N m).
   Eigen::Vector3d disturbance_accel_local_mps2 = Eigen::Vector3d::Zero();
   double disturbance_yaw_torque_Nm = 0.0;
+  /// Navigator estimate at t_k (equal to the truth when flying without sensors).
+  Eigen::Vector3d p_est_local = Eigen::Vector3d::Zero();
+  Eigen::Vector3d v_est_local = Eigen::Vector3d::Zero();
+  double roll_est_deg = 0.0, pitch_est_deg = 0.0, yaw_est_deg = 0.0;  ///< thesis eq. 5.12
+  double nav_position_error_m = 0.0;                                  ///< |p_est - p|
+  double nav_attitude_error_deg = 0.0;  ///< rotation angle between estimated and true attitude
 };
 
 struct SolveTimeStats {
@@ -85,6 +98,13 @@ struct FlightSummary {
   /// EMC estimates at the final sample (see SampleRecord).
   Eigen::Vector3d final_disturbance_accel_local_mps2 = Eigen::Vector3d::Zero();
   double final_disturbance_yaw_torque_Nm = 0.0;
+  /// "truth" or "estimated" (what guidance and control saw), and whether sensors ran.
+  std::string navigation = "truth";
+  bool sensors = false;
+  /// Navigation error over the samples (zero without sensors).
+  double nav_position_error_rms_m = 0.0, nav_position_error_max_m = 0.0;
+  double nav_attitude_error_rms_deg = 0.0, nav_attitude_error_max_deg = 0.0;
+  int gps_rejected = 0;       ///< GPS updates rejected by the chi-square gate
   std::string status = "ok";  ///< "ok", or why the flight is not trustworthy
 };
 

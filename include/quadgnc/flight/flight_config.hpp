@@ -12,7 +12,9 @@
 #include "quadgnc/guidance/bounds.hpp"
 #include "quadgnc/guidance/polynomial.hpp"
 #include "quadgnc/model/vehicle_params.hpp"
+#include "quadgnc/nav/navigator.hpp"
 #include "quadgnc/sim/disturbance.hpp"
+#include "quadgnc/sim/sensors.hpp"
 
 namespace quadgnc::flight {
 
@@ -85,6 +87,25 @@ struct ModelErrors {
   double inertia_error = 0.0;  ///< fraction, > -0.9
 };
 
+enum class NavigationMode { kTruth, kEstimated };
+[[nodiscard]] const char* to_string(NavigationMode m) noexcept;
+
+/// What the guidance and the controller see (scenario [navigation]).
+struct NavigationSettings {
+  /// Unset: estimated when sensors are configured, else truth.
+  std::optional<NavigationMode> mode;
+  /// EKF process noise, gates, re-acquisition caps. Its measurement noise
+  /// (GPS, sonar, gravity, field, IMU rate) is taken from the sensors unless
+  /// one of the overrides below is set.
+  nav::NavigatorParams params;
+  std::optional<double> gps_position_std_m, gps_velocity_std_mps, gps_altitude_std_m, sonar_std_m;
+  /// Pre-flight stationary alignment: the sensors and the navigator run for
+  /// this long before t = 0 with the vehicle held at its initial state
+  /// (zero-velocity updates). 0, or a moving start: the navigator starts
+  /// from the true initial state.
+  double alignment_s = 5.0;
+};
+
 struct FlightConfig {
   std::string name = "unnamed";
   model::VehicleParams vehicle;
@@ -98,12 +119,24 @@ struct FlightConfig {
   /// are overwritten from `vehicle` and emc.sample_time_s from the physics
   /// rate when the flight is built.
   control::CascadeParams control;
+  /// Sensors ([sensors], with the [faults] schedule inside); none: the loop
+  /// flies on the true state.
+  std::optional<sim::SensorSuiteConfig> sensors;
+  NavigationSettings navigation;
+
+  /// True when the guidance and the controller see the navigator's estimate.
+  [[nodiscard]] bool flies_on_estimate() const;
+  /// The navigator's parameters: navigation.params with the measurement
+  /// noise of the sensors (requires sensors).
+  [[nodiscard]] nav::NavigatorParams navigator_params() const;
 
   /// Cross-field checks (InputError naming the field): positive durations and
   /// rates, sample time a whole number of physics steps, target above ground
   /// and finite, arrival after departure, a target for TBVP/polynomial.
   /// model_errors in (-0.9, 10] ("disturbances.mass_error",
   /// "disturbances.inertia_error"; the perturbed vehicle must still hover).
+  /// Sensors valid, IMU rates <= the physics rate, "estimated" only with
+  /// sensors ("navigation.mode"), navigation.alignment_s in [0, 60].
   void validate() const;
 
   /// The simulated vehicle: `vehicle` with model_errors applied.

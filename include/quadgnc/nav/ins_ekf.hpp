@@ -140,6 +140,12 @@ class InsEkf {
   bool correct_gps_altitude(double t_sample_s, double z);
   bool correct_sonar(double t_sample_s, double range_m);
   bool correct_magnetometer(const Eigen::Vector3d& mag_body);
+  /// Stationary alignment (zero-velocity update): the vehicle is known to be
+  /// held at p_local, at rest (p with std position_std_m, v = 0 with std
+  /// velocity_std_mps, 3-D). Observes the tilt / bias combination and the
+  /// vertical accelerometer bias on the pad, where the sonar is out of range.
+  void correct_stationary(const Eigen::Vector3d& p_local, double position_std_m,
+                          double velocity_std_mps);
 
   [[nodiscard]] const Eigen::Vector3d& p_local() const noexcept { return p_; }
   [[nodiscard]] const Eigen::Vector3d& v_local() const noexcept { return v_; }

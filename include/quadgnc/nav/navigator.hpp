@@ -65,6 +65,9 @@ class Navigator {
   void magnetometer(const Eigen::Vector3d& mag_body);
   void gps(double t_sample_s, const GpsFix& fix);
   void sonar(double t_sample_s, double range_m);
+  /// The vehicle is held at rest at p_local (pre-flight alignment on the pad).
+  void stationary(const Eigen::Vector3d& p_local, double position_std_m = 0.01,
+                  double velocity_std_mps = 0.01);
 
   [[nodiscard]] const NavState& state() const noexcept { return state_; }
   [[nodiscard]] const InsEkf& ekf() const noexcept { return ekf_; }

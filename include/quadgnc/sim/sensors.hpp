@@ -163,8 +163,9 @@ class SensorSuite {
  public:
   static constexpr int kLatencySlots = 64;
 
-  /// Validates the config (throws InputError); t = 0 starts the sample clocks.
-  explicit SensorSuite(const SensorSuiteConfig& config);
+  /// Validates the config (throws InputError); the sample clocks start at
+  /// the first instant k / rate_hz >= t0_s (t0_s < 0: a pre-flight alignment).
+  explicit SensorSuite(const SensorSuiteConfig& config, double t0_s = 0.0);
 
   /// Samples the true state at time t_s (call once per physics step, after
   /// it, with the simulator's specific_force_body()). Allocation-free.
