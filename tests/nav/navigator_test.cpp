@@ -237,6 +237,27 @@ TEST(Navigator, GpsDropoutGrowsTheCovarianceAndRecovers) {
   EXPECT_LT(max_step_after, 2.0 * max_step_before);
 }
 
+// On the pad, below the sonar's minimum range: zero-velocity updates alone
+// observe the vertical accelerometer bias and hold the position.
+TEST(Navigator, StationaryAlignmentObservesTheVerticalAccelBias) {
+  qt::SyntheticSensors s;
+  s.gps_on = false;
+  s.sonar_on = false;
+  const Quaterniond q = attitude(0.01, -0.02, 0.4);
+  qt::SyntheticFlight flight(qt::static_pose(Vector3d::Zero(), q), s, 21);
+  qn::Navigator nav;
+  nav.reset(0.0, Vector3d::Zero(), Vector3d::Zero(), q);
+  int k = 0;
+  flight.run(nav, 0.0, 5.0, [&](double, const qt::Truth&, qn::Navigator& n) {
+    if (++k % 10 == 0) n.stationary(Vector3d::Zero());
+  });
+  std::printf("stationary: b_az error %.4f, |p| %.4f\n",
+              nav.state().accel_bias_body.z() - s.accel_bias.z(), nav.state().p_local.norm());
+  EXPECT_NEAR(nav.state().accel_bias_body.z(), s.accel_bias.z(), 0.005);
+  EXPECT_LT(nav.state().p_local.norm(), 0.01);
+  EXPECT_LT(nav.state().v_local.norm(), 0.01);
+}
+
 TEST(Navigator, StepsAllocateNothing) {
   qt::SyntheticSensors s;
   qt::SyntheticFlight flight(qt::circle(3.0, 0.3, 2.0, 0.1), s, 1);
@@ -250,6 +271,7 @@ TEST(Navigator, StepsAllocateNothing) {
     if (k % 13 == 0) nav.magnetometer(Vector3d(0.5, 0, -0.8));
     if (k % 50 == 0) nav.sonar(t - 0.05, 2.0);
     if (k % 200 == 0) nav.gps(t - 0.15, qn::GpsFix{});
+    if (k % 10 == 0) nav.stationary(Vector3d(3, 0, 2));
   }
   EXPECT_EQ(scope.count(), 0u);
 }

@@ -76,7 +76,7 @@ struct SyntheticSensors {
   double gps_pos_noise = 1.0, gps_vel_noise = 0.1, gps_alt_noise = 2.0;
   double sonar_noise = 0.01;
   double gps_rate = 5, gps_latency = 0.15, sonar_rate = 20, sonar_latency = 0.05, mag_rate = 75;
-  bool gps_on = true;
+  bool gps_on = true, sonar_on = true;
   /// When false, the GPS is reported with its delivery time as its sample time
   /// (a navigator unaware of the latency).
   bool stamp_gps = true;
@@ -109,7 +109,8 @@ class SyntheticFlight {
         const Eigen::Vector3d m = x.q.conjugate() * s_.field_local.normalized();
         nav.magnetometer(m + noise3(s_.mag_noise));
       }
-      if (k % std::lround(1000.0 / s_.sonar_rate) == 0 && t - s_.sonar_latency > t0) {
+      if (s_.sonar_on && k % std::lround(1000.0 / s_.sonar_rate) == 0 &&
+          t - s_.sonar_latency > t0) {
         const Truth xs = traj_(t - s_.sonar_latency);
         const double cos_tilt = xs.q.toRotationMatrix()(2, 2);
         nav.sonar(t - s_.sonar_latency, xs.p.z() / cos_tilt + s_.sonar_noise * gauss());

@@ -374,3 +374,21 @@ TEST(Sensors, BadConfigNamesTheField) {
   EXPECT_THROW(f.add_dropout(1.0, 0.0), quadgnc::InputError);
   EXPECT_THROW(f.add_dropout(-1.0, 1.0), quadgnc::InputError);
 }
+
+TEST(Sensors, ClocksStartAtANegativeTimeForPreflight) {
+  auto c = ideal();
+  c.gps.rate_hz = 5;
+  qs::SensorSuite s(c, -1.0);
+  int n = 0;
+  double first = 1e9;
+  for (int k = -999; k <= 0; ++k) {
+    s.update(k * kDt, hover(), kG);
+    if (s.gps().fresh) {
+      first = std::min(first, s.gps().t_sample_s);
+      ++n;
+    }
+  }
+  // The instant -1.0 is taken at the first update (-0.999), then -0.8, ..., 0.
+  EXPECT_NEAR(first, -0.999, 1e-9);
+  EXPECT_EQ(n, 6);
+}
