@@ -238,8 +238,10 @@ void read_control(TableReader t, control::CascadeParams& c) {
     c.attitude.gains.damping = *z;
   }
   c.emc.enabled = t.boolean("disturbance_estimation", c.emc.enabled);
-  for (auto [key, value] : {std::pair{"emc_bandwidth_radps", &c.emc.translation_bandwidth_radps},
-                            std::pair{"emc_yaw_bandwidth_radps", &c.emc.yaw_bandwidth_radps}}) {
+  for (auto [key, value] :
+       {std::pair{"emc_bandwidth_radps", &c.emc.translation_bandwidth_radps},
+        std::pair{"emc_yaw_bandwidth_radps", &c.emc.yaw_bandwidth_radps},
+        std::pair{"emc_attitude_bandwidth_radps", &c.emc.attitude_bandwidth_radps}}) {
     *value = t.number(key, *value, NumberCheck::kPositive);
     if (*value > 50.0) {
       t.fail(key,
@@ -315,8 +317,39 @@ void read_sensors(TableReader t, sim::SensorSuiteConfig& s) {
   t.finish();
 }
 
-void read_faults(TableReader t, std::optional<sim::SensorSuiteConfig>& sensors) {
+void read_faults(TableReader t, std::optional<sim::SensorSuiteConfig>& sensors,
+                 sim::RotorFaults& rotor_faults, sim::Disturbances& disturbances) {
   if (!t.present()) return;
+  for (auto& f : t.tables("rotor")) {
+    sim::RotorFault rf;
+    // 1-based in the scenario, as the log's f1_n..fn_n and the thesis's rotor numbers.
+    auto rotor = f.integer("rotor");
+    if (!rotor) f.fail("rotor", "is required (1..n, as f1_n..fn_n in log.csv)");
+    if (*rotor < 1 || *rotor > model::kMaxRotors) {
+      f.fail("rotor", "must be in 1.." + std::to_string(model::kMaxRotors) + " (1-based)");
+    }
+    rf.rotor = static_cast<int>(*rotor - 1);
+    rf.start_s = f.number("start_s", rf.start_s, NumberCheck::kNonNegative);
+    rf.duration_s = f.number("duration_s", rf.duration_s, NumberCheck::kPositive);
+    rf.efficiency = f.number("efficiency", rf.efficiency, NumberCheck::kNonNegative);
+    f.finish();
+    if (rf.efficiency > 1.0) f.fail("efficiency", "must be in [0, 1] (fraction of thrust left)");
+    rotor_faults.add(rf);
+  }
+  for (auto& f : t.tables("gust")) {
+    sim::Gust g;
+    g.sudden = true;
+    g.start_s = f.number("start_s", g.start_s, NumberCheck::kNonNegative);
+    g.duration_s = f.number("duration_s", g.duration_s, NumberCheck::kPositive);
+    g.force_local_N = f.vec3("force_local_n", g.force_local_N);
+    g.torque_body_Nm = f.vec3("torque_body_nm", g.torque_body_Nm);
+    f.finish();
+    if (disturbances.gust_count() >= sim::Disturbances::kMaxGusts) {
+      throw InputError(f.path(),
+                       "at most " + std::to_string(sim::Disturbances::kMaxGusts) + " gusts in all");
+    }
+    disturbances.add_gust(g);
+  }
   const std::vector<std::string> names = {"accel", "gyro", "mag", "sonar", "gps"};
   auto sensor_of = [&](TableReader& f) {
     const std::string name = f.string("sensor", "", names);
@@ -429,7 +462,7 @@ flight::FlightConfig parse_scenario(std::string_view toml_text, const std::strin
     c.sensors.emplace();
     read_sensors(sensors, *c.sensors);
   }
-  read_faults(root.table("faults"), c.sensors);
+  read_faults(root.table("faults"), c.sensors, c.rotor_faults, c.disturbances);
   read_navigation(root.table("navigation"), c.navigation);
 
   root.finish();

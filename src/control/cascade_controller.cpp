@@ -9,7 +9,11 @@ CascadeController::CascadeController(const CascadeParams& p)
       attitude_(p.attitude),
       emc_on_(p.emc.enabled),
       izz_kgm2_(p.attitude.inertia_kgm2(2, 2)) {
-  if (emc_on_) emc_ = EmcEstimator(p.emc, p.position.vehicle.gravity_mps2);
+  if (emc_on_) {
+    emc_ = EmcEstimator(p.emc, p.position.vehicle.gravity_mps2);
+    torque_emc_ = TorqueDisturbanceEstimator(p.emc.attitude_bandwidth_radps, p.emc.sample_time_s,
+                                             p.attitude.inertia_kgm2);
+  }
 }
 
 void CascadeController::reset() noexcept {
@@ -35,8 +39,12 @@ ControlOutput CascadeController::update(const TrajectoryReference& ref,
     if (!emc_.initialised() && x.position_m.allFinite() && x.velocity_mps.allFinite()) {
       const Eigen::Vector3d w_local = R * x.w_body;
       emc_.reset(x.position_m, x.velocity_mps, yaw, w_local.z());
+      torque_emc_.reset(x.w_body);
     }
-    if (emc_.initialised()) emc_.correct(x.position_m, yaw);
+    if (emc_.initialised()) {
+      emc_.correct(x.position_m, yaw);
+      torque_emc_.correct(x.w_body);
+    }
     out.disturbance_accel_local_mps2 = disturbance_accel_local_mps2();
     out.disturbance_yaw_torque_Nm = disturbance_yaw_torque_Nm();
   }
@@ -48,6 +56,9 @@ ControlOutput CascadeController::update(const TrajectoryReference& ref,
   out.torque_body_Nm = out.attitude.torque_body_Nm;
   if (emc_on_ && emc_.initialised()) {
     out.torque_body_Nm.z() -= out.disturbance_yaw_torque_Nm;
+    out.disturbance_torque_body_Nm = torque_emc_.torque_body_Nm();
+    out.torque_body_Nm -= out.disturbance_torque_body_Nm;
+    torque_emc_.predict(out.torque_body_Nm, x.w_body);
     const double m = position_.params().vehicle.mass_kg;
     emc_.predict(out.thrust_N / m * R.col(2), out.torque_body_Nm.z() / izz_kgm2_);
   }

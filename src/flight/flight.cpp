@@ -147,6 +147,7 @@ FlightResult fly(const FlightConfig& config, const ProgressFn& progress) {
   // The plant is the perturbed vehicle; guidance and control keep the nominal one.
   sim::Simulator sim(config.true_vehicle(), sim_options);
   sim.set_disturbances(config.disturbances);
+  sim.set_rotor_faults(config.rotor_faults);
   sim::RigidBodyState x0;
   x0.p_local = config.initial.position_m;
   x0.v_local = config.initial.velocity_mps;

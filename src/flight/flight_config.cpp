@@ -61,6 +61,12 @@ model::VehicleParams FlightConfig::true_vehicle() const {
 
 void FlightConfig::validate() const {
   vehicle.validate();
+  if (rotor_faults.max_rotor() >= vehicle.rotor_count) {
+    throw InputError("faults.rotor.rotor", "the vehicle has " +
+                                               std::to_string(vehicle.rotor_count) +
+                                               " rotors (scenario rotor = 1.." +
+                                               std::to_string(vehicle.rotor_count) + ")");
+  }
   for (const auto& [value, field] :
        {std::pair{model_errors.mass_error, "disturbances.mass_error"},
         std::pair{model_errors.inertia_error, "disturbances.inertia_error"}}) {

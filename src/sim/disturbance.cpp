@@ -12,6 +12,7 @@ namespace quadgnc::sim {
 double Gust::shape(double t_s) const {
   const double tau = t_s - start_s;
   if (tau < 0.0 || tau > duration_s) return 0.0;
+  if (sudden) return tau < duration_s ? 1.0 : 0.0;
   return 0.5 * (1.0 - std::cos(2.0 * std::numbers::pi * tau / duration_s));
 }
 

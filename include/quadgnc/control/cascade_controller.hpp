@@ -10,11 +10,12 @@
 //   1. the noise estimators compare the embedded models with the measured
 //      position and yaw (e = y - C x_hat, w = L e; emc_estimator.hpp);
 //   2. disturbance rejection (thesis 3.1.1): the position loop subtracts the
-//      estimated acceleration disturbance D_hat from its command, and the yaw
-//      torque gets -I_zz D_psi_hat;
+//      estimated acceleration disturbance D_hat from its command, the roll
+//      and pitch torques get -I D_w_hat (torque_disturbance_estimator.hpp,
+//      from the body rates) and the yaw torque -I_zz D_psi_hat;
 //   3. the embedded models advance with what was actually commanded: the
-//      specific force thrust / m_nominal along the current body z, and
-//      tau_z / I_zz,nominal.
+//      specific force thrust / m_nominal along the current body z, the
+//      body torque through I^-1 (tau - w x I w), and tau_z / I_zz,nominal.
 // With emc.enabled = false the same loop runs with D_hat = 0 (PD + FF).
 // The estimators start from the first measured state (or after reset()).
 //
@@ -24,6 +25,7 @@
 #include "quadgnc/control/attitude_controller.hpp"
 #include "quadgnc/control/emc_estimator.hpp"
 #include "quadgnc/control/position_controller.hpp"
+#include "quadgnc/control/torque_disturbance_estimator.hpp"
 
 namespace quadgnc::control {
 
@@ -48,6 +50,8 @@ struct ControlOutput {
   /// disturbance (local, m/s^2) and yaw torque disturbance I_zz D_psi (N m).
   Eigen::Vector3d disturbance_accel_local_mps2 = Eigen::Vector3d::Zero();
   double disturbance_yaw_torque_Nm = 0.0;
+  /// Roll/pitch torque disturbance (body, N m; z = 0) used in this step.
+  Eigen::Vector3d disturbance_torque_body_Nm = Eigen::Vector3d::Zero();
   PositionCommand position;  ///< diagnostics: desired attitude, clamps, status
   AttitudeCommand attitude;
 };
@@ -77,6 +81,7 @@ class CascadeController {
   PositionController position_;
   AttitudeController attitude_;
   EmcEstimator emc_;
+  TorqueDisturbanceEstimator torque_emc_;
   bool emc_on_ = false;
   double izz_kgm2_ = 0.0;
 };

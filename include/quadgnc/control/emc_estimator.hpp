@@ -27,8 +27,12 @@
 // The attitude part (q, Omega, D1, D2) would duplicate the attitude loop, and
 // a roll/pitch torque disturbance shows up as an attitude offset that the
 // input already contains; its effect on position is removed by the position
-// loop. Roll/pitch torque disturbances are therefore NOT estimated (D1, D2
-// unused); yaw torque disturbances are (spin model).
+// loop. CORRECTION (measured, tests/flight/fault_flight_test.cpp): the last
+// step does not hold. The PD position loop balances a torque-induced
+// attitude offset with a steady position error that no estimator here sees
+// (a rotor at 70 % thrust: 1.6 m). Roll/pitch torque disturbances are
+// therefore estimated on the body rates by torque_disturbance_estimator.hpp
+// (the D1 of the horizontal model); yaw torque disturbances by the spin model.
 //
 // BANDWIDTH (pole placement, noise_estimator.hpp: s_i = -w {0.8, 1, 1.25}).
 // With measurements that are the true state the estimator and the position
@@ -78,6 +82,9 @@ struct EmcParams {
   bool enabled = true;                       ///< false: plain PD + FF cascade
   double translation_bandwidth_radps = 3.0;  ///< w of the x, y, z estimators
   double yaw_bandwidth_radps = 2.0;          ///< w of the spin estimator
+  /// w of the roll/pitch torque-disturbance estimator
+  /// (torque_disturbance_estimator.hpp).
+  double attitude_bandwidth_radps = 5.0;
   /// Estimator period; the flight layer sets it to the physics step.
   double sample_time_s = 1e-3;
   model::Discretisation discretisation = model::Discretisation::kZeroOrderHold;

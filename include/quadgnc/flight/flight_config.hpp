@@ -14,6 +14,7 @@
 #include "quadgnc/model/vehicle_params.hpp"
 #include "quadgnc/nav/navigator.hpp"
 #include "quadgnc/sim/disturbance.hpp"
+#include "quadgnc/sim/rotor_faults.hpp"
 #include "quadgnc/sim/sensors.hpp"
 
 namespace quadgnc::flight {
@@ -123,6 +124,9 @@ struct FlightConfig {
   /// flies on the true state.
   std::optional<sim::SensorSuiteConfig> sensors;
   NavigationSettings navigation;
+  /// Scheduled partial thrust loss ([[faults.rotor]]); the controller and
+  /// the allocation are not told.
+  sim::RotorFaults rotor_faults;
 
   /// True when the guidance and the controller see the navigator's estimate.
   [[nodiscard]] bool flies_on_estimate() const;
@@ -136,7 +140,8 @@ struct FlightConfig {
   /// model_errors in (-0.9, 10] ("disturbances.mass_error",
   /// "disturbances.inertia_error"; the perturbed vehicle must still hover).
   /// Sensors valid, IMU rates <= the physics rate, "estimated" only with
-  /// sensors ("navigation.mode"), navigation.alignment_s in [0, 60].
+  /// sensors ("navigation.mode"), navigation.alignment_s in [0, 60]; rotor
+  /// faults only on rotors the vehicle has ("faults.rotor.rotor").
   void validate() const;
 
   /// The simulated vehicle: `vehicle` with model_errors applied.

@@ -5,7 +5,9 @@
 //   g(t) = A/2 (1 - cos(2 pi (t - t0) / T))   for t0 <= t <= t0 + T, else 0,
 // with a force amplitude A_F in the local frame (N) and a torque amplitude
 // A_tau in the body frame (N m). The 1-cosine shape is the classic discrete
-// gust (smooth, zero slope at both ends, peak A at t0 + T/2).
+// gust (smooth, zero slope at both ends, peak A at t0 + T/2). A `sudden`
+// gust is a step instead: g(t) = A for t0 <= t < t0 + T (a gust front, the
+// worst case for a loop: full force with no warning; scenario [[faults.gust]]).
 // add_random_gusts() draws gusts from a seeded generator at set-up, so runs
 // are reproducible. Evaluation (force_local_N, torque_body_Nm) allocates nothing.
 #include <Eigen/Core>
@@ -19,6 +21,7 @@ struct Gust {
   double duration_s = 1.0;                                   ///< > 0
   Eigen::Vector3d force_local_N = Eigen::Vector3d::Zero();   ///< peak amplitude
   Eigen::Vector3d torque_body_Nm = Eigen::Vector3d::Zero();  ///< peak amplitude
+  bool sudden = false;                                       ///< step instead of 1-cosine
   /// Shape factor in [0, 1] at time t.
   [[nodiscard]] double shape(double t_s) const;
 };
