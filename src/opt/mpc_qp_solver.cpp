@@ -116,13 +116,45 @@ void chol_solve(const MatL& L, MatX& X) {
 
 template <int NX, int NU>
 void MpcQpSolver<NX, NU>::Boxes::resize(int n) {
-  for (Eigen::VectorXd* v :
-       {&lb,  &ub,  &w,   &tl, &tu, &ll,  &lu,  &sl, &su, &el, &eu, &dtl, &dtu, &dll, &dlu, &dsl,
-        &dsu, &del, &deu, &rl, &ru, &rbl, &rbu, &al, &au, &dl, &du, &pl,  &pu,  &psl, &psu, &g}) {
-    v->setZero(n);
-  }
+  for (Eigen::VectorXd* v : {&lb, &ub, &w, &ll, &lu, &D, &g}) v->setZero(n);
   lb.setConstant(-kInf);
   ub.setConstant(kInf);
+  // Each variable gives at most two rows.
+  idx.assign(static_cast<std::size_t>(2 * n), 0);
+  for (Eigen::VectorXd* v :
+       {&sg, &b, &cw, &wd, &t, &l, &s, &e, &dt, &dl, &ds, &de, &r, &rb, &a, &d, &pt, &ps})
+    v->setZero(2 * n);
+  m = nh = 0;
+}
+
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::Boxes::build(int begin, int end) {
+  m = 0;
+  for (int pass = 0; pass < 2; ++pass) {  // hard rows, then soft rows
+    for (int i = begin; i < end; ++i) {
+      if ((w(i) > 0.0) != (pass == 1)) continue;
+      const bool fl = std::isfinite(lb(i)), fu = std::isfinite(ub(i));
+      const double width = (fl && fu) ? ub(i) - lb(i) : kInf;
+      if (fl) {
+        idx[m] = i, sg(m) = 1.0, b(m) = lb(i), cw(m) = w(i), wd(m) = width;
+        l(m) = ll(i);
+        ++m;
+      }
+      if (fu) {
+        idx[m] = i, sg(m) = -1.0, b(m) = ub(i), cw(m) = w(i), wd(m) = width;
+        l(m) = lu(i);
+        ++m;
+      }
+    }
+    if (pass == 0) nh = m;
+  }
+}
+
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::Boxes::scatter_multipliers(int begin, int end) {
+  ll.segment(begin, end - begin).setZero();
+  lu.segment(begin, end - begin).setZero();
+  for (int j = 0; j < m; ++j) (sg(j) > 0.0 ? ll : lu)(idx[j]) = l(j);
 }
 
 template <int NX, int NU>
@@ -178,8 +210,11 @@ void MpcQpSolver<NX, NU>::setup(const MpcQpDims& dims, const MpcQpOptions& optio
   du_.setZero(N * nu_);
   pip_.setZero((N + 1) * nx_);
   nup_ = StateVec::Zero(nx_);
+  dnu_ = StateVec::Zero(nx_);
   P_.assign(N + 1, MatXX::Zero(nx_, nx_));
   K_.assign(N, MatUX::Zero(nu_, nx_));
+  Mk_.assign(N, MatUX::Zero(nu_, nx_));
+  Wk_.assign(N + 1, MatXX::Zero(nx_, nx_));
   // Built in place from a matrix (never copied from a default-constructed
   // LLT, whose status field Eigen leaves uninitialised).
   Re_llt_.clear();
@@ -492,17 +527,19 @@ void MpcQpSolver<NX, NU>::initialize(int warm_shift) {
       if (src != k) {
         seg_x(x_, k) = seg_x(x_, src);
         seg_x(pi_, k) = seg_x(pi_, src);
-        for (Eigen::VectorXd* v : {&bx_.ll, &bx_.lu, &bx_.el, &bx_.eu})
-          seg_x(*v, k) = seg_x(*v, src);
+        seg_x(bx_.ll, k) = seg_x(bx_.ll, src);
+        seg_x(bx_.lu, k) = seg_x(bx_.lu, src);
       }
       if (k < n_) {
         const int su = std::min(k + warm_shift, pn - 1);
         if (su != k) {
           seg_u(u_, k) = seg_u(u_, su);
-          for (Eigen::VectorXd* v : {&bu_.ll, &bu_.lu}) seg_u(*v, k) = seg_u(*v, su);
+          seg_u(bu_.ll, k) = seg_u(bu_.ll, su);
+          seg_u(bu_.lu, k) = seg_u(bu_.lu, su);
         }
       }
     }
+    if (nt_ > 0 && !tnu_.allFinite()) tnu_.setZero();
   } else {
     u_.setZero();
     for (int i = 0; i < n_ * nu_; ++i) u_(i) = std::clamp(0.0, bu_.lb(i), bu_.ub(i));
@@ -516,48 +553,29 @@ void MpcQpSolver<NX, NU>::initialize(int warm_shift) {
     tnu_.setZero();
   }
   seg_x(x_, 0) = x0_;
+  bx_.build(nx_, (n_ + 1) * nx_);
+  bu_.build(0, n_ * nu_);
   const double floor = warm ? 1e-2 * s0 : s0;
-  auto init_rows = [&](Boxes& b, const Eigen::VectorXd& y, int begin, int end) {
-    for (int i = begin; i < end; ++i) {
-      const bool fl = std::isfinite(b.lb(i)), fu = std::isfinite(b.ub(i));
-      double width = (fl && fu) ? b.ub(i) - b.lb(i) : kInf;
-      const double tmin = std::min(floor, width > 0.0 ? 0.5 * width : floor);
-      const bool soft = b.w(i) > 0.0;
-      for (int side = 0; side < 2; ++side) {
-        const bool active = side == 0 ? fl : fu;
-        double& t = side == 0 ? b.tl(i) : b.tu(i);
-        double& l = side == 0 ? b.ll(i) : b.lu(i);
-        double& s = side == 0 ? b.sl(i) : b.su(i);
-        double& e = side == 0 ? b.el(i) : b.eu(i);
-        if (!active) {
-          t = 1.0;
-          l = 0.0;
-          s = 0.0;
-          e = 0.0;
-          continue;
-        }
-        const double slack = side == 0 ? y(i) - b.lb(i) : b.ub(i) - y(i);
-        if (soft) {
-          s = tmin + std::max(0.0, -slack);
-          t = slack + s;
-          l = warm ? std::clamp(l, 0.1 * b.w(i), 0.9 * b.w(i)) : 0.5 * b.w(i);
-          e = b.w(i) - l;
-        } else {
-          t = std::max(slack, tmin);
-          l = warm ? std::max(l, floor) : s0;
-          s = 0.0;
-          e = 0.0;
-        }
+  auto init_rows = [&](Boxes& B, const Eigen::VectorXd& y) {
+    for (int j = 0; j < B.m; ++j) {
+      const double tmin = std::min(floor, 0.5 * B.wd(j));
+      const double slack = B.sg(j) * (y(B.idx[j]) - B.b(j));
+      if (j >= B.nh) {
+        const double w = B.cw(j);
+        B.s(j) = tmin + std::max(0.0, -slack);
+        B.t(j) = slack + B.s(j);
+        B.l(j) = warm ? std::clamp(B.l(j), 0.1 * w, 0.9 * w) : 0.5 * w;
+        B.e(j) = w - B.l(j);
+      } else {
+        B.t(j) = std::max(slack, tmin);
+        B.l(j) = warm ? std::max(B.l(j), floor) : s0;
+        B.s(j) = 0.0;
+        B.e(j) = 0.0;
       }
     }
   };
-  init_rows(bx_, x_, nx_, (n_ + 1) * nx_);
-  init_rows(bu_, u_, 0, n_ * nu_);
-  if (!warm) {
-    (void)0;
-  } else if (nt_ > 0 && !tnu_.allFinite()) {
-    tnu_.setZero();
-  }
+  init_rows(bx_, x_);
+  init_rows(bu_, u_);
   summary_.warm_started = warm;
 }
 
@@ -565,6 +583,22 @@ void MpcQpSolver<NX, NU>::initialize(int warm_shift) {
 template <int NX, int NU>
 void MpcQpSolver<NX, NU>::compute_residuals() {
   double rp = 0.0, rd = 0.0;
+  // Box rows; g receives the net bound multiplier l_lower - l_upper per variable.
+  auto rows = [&](Boxes& B, const Eigen::VectorXd& y, int end) {
+    B.g.head(end).setZero();
+    for (int j = 0; j < B.m; ++j) {
+      const int i = B.idx[j];
+      B.r(j) = B.sg(j) * (y(i) - B.b(j)) + B.s(j) - B.t(j);
+      rp = std::max(rp, std::abs(B.r(j)));
+      B.g(i) += B.sg(j) * B.l(j);
+    }
+    for (int j = B.nh; j < B.m; ++j) {
+      B.rb(j) = B.cw(j) - B.l(j) - B.e(j);
+      rd = std::max(rd, std::abs(B.rb(j)));
+    }
+  };
+  rows(bx_, x_, (n_ + 1) * nx_);
+  rows(bu_, u_, n_ * nu_);
   for (int k = 0; k < n_; ++k) {
     auto r = seg_x(rdyn_, k);
     r.noalias() = A_[k].lazyProduct(xs(k));
@@ -588,7 +622,7 @@ void MpcQpSolver<NX, NU>::compute_residuals() {
     } else if (nt_ > 0) {
       r.noalias() += C_.transpose().lazyProduct(tnu_);
     }
-    r -= seg_x(bx_.ll, k) - seg_x(bx_.lu, k);
+    r -= seg_x(bx_.g, k);
     rd = std::max(rd, r.template lpNorm<Eigen::Infinity>());
   }
   for (int k = 0; k < n_; ++k) {
@@ -597,31 +631,9 @@ void MpcQpSolver<NX, NU>::compute_residuals() {
     r.noalias() += S_[k].lazyProduct(xs(k));
     r += r_[k];
     r.noalias() += B_[k].transpose().lazyProduct(pis(k + 1));
-    r -= seg_u(bu_.ll, k) - seg_u(bu_.lu, k);
+    r -= seg_u(bu_.g, k);
     rd = std::max(rd, r.template lpNorm<Eigen::Infinity>());
   }
-  auto rows = [&](Boxes& b, const Eigen::VectorXd& y, int begin, int end) {
-    for (int i = begin; i < end; ++i) {
-      if (std::isfinite(b.lb(i))) {
-        b.rl(i) = y(i) - b.lb(i) + b.sl(i) - b.tl(i);
-        rp = std::max(rp, std::abs(b.rl(i)));
-        if (b.w(i) > 0.0) {
-          b.rbl(i) = b.w(i) - b.ll(i) - b.el(i);
-          rd = std::max(rd, std::abs(b.rbl(i)));
-        }
-      }
-      if (std::isfinite(b.ub(i))) {
-        b.ru(i) = b.ub(i) - y(i) + b.su(i) - b.tu(i);
-        rp = std::max(rp, std::abs(b.ru(i)));
-        if (b.w(i) > 0.0) {
-          b.rbu(i) = b.w(i) - b.lu(i) - b.eu(i);
-          rd = std::max(rd, std::abs(b.rbu(i)));
-        }
-      }
-    }
-  };
-  rows(bx_, x_, nx_, (n_ + 1) * nx_);
-  rows(bu_, u_, 0, n_ * nu_);
   summary_.primal_residual = rp;
   summary_.dual_residual = rd / lin_scale_;
 }
@@ -629,76 +641,55 @@ void MpcQpSolver<NX, NU>::compute_residuals() {
 template <int NX, int NU>
 double MpcQpSolver<NX, NU>::complementarity_sum() const {
   double s = 0.0;
-  auto rows = [&](const Boxes& b, int begin, int end) {
-    for (int i = begin; i < end; ++i) {
-      if (std::isfinite(b.lb(i))) s += b.tl(i) * b.ll(i) + b.sl(i) * b.el(i);
-      if (std::isfinite(b.ub(i))) s += b.tu(i) * b.lu(i) + b.su(i) * b.eu(i);
-    }
-  };
-  rows(bx_, nx_, (n_ + 1) * nx_);
-  rows(bu_, 0, n_ * nu_);
+  for (const Boxes* B : {&bx_, &bu_}) {
+    for (int j = 0; j < B->m; ++j) s += B->t(j) * B->l(j);
+    for (int j = B->nh; j < B->m; ++j) s += B->s(j) * B->e(j);
+  }
   return s;
 }
 
 template <int NX, int NU>
 int MpcQpSolver<NX, NU>::complementarity_count() const {
-  int m = 0;
-  auto rows = [&](const Boxes& b, int begin, int end) {
-    for (int i = begin; i < end; ++i) {
-      const int per = b.w(i) > 0.0 ? 2 : 1;
-      if (std::isfinite(b.lb(i))) m += per;
-      if (std::isfinite(b.ub(i))) m += per;
-    }
-  };
-  rows(bx_, nx_, (n_ + 1) * nx_);
-  rows(bu_, 0, n_ * nu_);
-  return m;
+  return 2 * bx_.m - bx_.nh + 2 * bu_.m - bu_.nh;
 }
 
 // ---- barrier terms of the Newton system ---------------------------------------
 template <int NX, int NU>
 void MpcQpSolver<NX, NU>::barrier_terms(bool corrector, double sigma_mu) {
-  auto rows = [&](Boxes& b, int begin, int end) {
-    for (int i = begin; i < end; ++i) {
-      double g = 0.0;
-      b.dl(i) = 0.0;
-      b.du(i) = 0.0;
-      const bool soft = b.w(i) > 0.0;
-      if (std::isfinite(b.lb(i))) {
-        const double t = b.tl(i), l = b.ll(i);
-        const double rc1 = corrector ? sigma_mu - t * l - b.pl(i) : -t * l;
-        if (soft) {
-          const double s = b.sl(i), e = b.el(i);
-          const double rc2 = corrector ? sigma_mu - s * e - b.psl(i) : -s * e;
-          const double den = t + l * s / e;
-          b.dl(i) = l / den;
-          b.al(i) = (rc1 - l * b.rl(i) - l * (rc2 - s * b.rbl(i)) / e) / den;
-        } else {
-          b.dl(i) = l / t;
-          b.al(i) = rc1 / t - b.dl(i) * b.rl(i);
-        }
-        g -= l + b.al(i);
+  auto rows = [&](Boxes& B, int end) {
+    B.D.head(end).setZero();
+    B.g.head(end).setZero();
+    for (int j = 0; j < B.nh; ++j) {
+      const double t = B.t(j), l = B.l(j);
+      double rc1 = -t * l;
+      if (corrector) rc1 += sigma_mu - B.pt(j);
+      const double dj = l / t;
+      const double aj = rc1 / t - dj * B.r(j);
+      B.d(j) = dj;
+      B.a(j) = aj;
+      const int i = B.idx[j];
+      B.D(i) += dj;
+      B.g(i) -= B.sg(j) * (l + aj);
+    }
+    for (int j = B.nh; j < B.m; ++j) {
+      const double t = B.t(j), l = B.l(j), s = B.s(j), e = B.e(j);
+      double rc1 = -t * l, rc2 = -s * e;
+      if (corrector) {
+        rc1 += sigma_mu - B.pt(j);
+        rc2 += sigma_mu - B.ps(j);
       }
-      if (std::isfinite(b.ub(i))) {
-        const double t = b.tu(i), l = b.lu(i);
-        const double rc1 = corrector ? sigma_mu - t * l - b.pu(i) : -t * l;
-        if (soft) {
-          const double s = b.su(i), e = b.eu(i);
-          const double rc2 = corrector ? sigma_mu - s * e - b.psu(i) : -s * e;
-          const double den = t + l * s / e;
-          b.du(i) = l / den;
-          b.au(i) = (rc1 - l * b.ru(i) - l * (rc2 - s * b.rbu(i)) / e) / den;
-        } else {
-          b.du(i) = l / t;
-          b.au(i) = rc1 / t - b.du(i) * b.ru(i);
-        }
-        g += l + b.au(i);
-      }
-      b.g(i) = g;
+      const double den = t + l * s / e;
+      const double dj = l / den;
+      const double aj = (rc1 - l * B.r(j) - l * (rc2 - s * B.rb(j)) / e) / den;
+      B.d(j) = dj;
+      B.a(j) = aj;
+      const int i = B.idx[j];
+      B.D(i) += dj;
+      B.g(i) -= B.sg(j) * (l + aj);
     }
   };
-  rows(bx_, nx_, (n_ + 1) * nx_);
-  rows(bu_, 0, n_ * nu_);
+  rows(bx_, (n_ + 1) * nx_);
+  rows(bu_, n_ * nu_);
   // Newton gradient g = H z + q_lin + barrier contribution.
   for (int k = 1; k <= n_; ++k) {
     auto g = seg_x(gx_, k);
@@ -719,10 +710,11 @@ template <int NX, int NU>
 bool MpcQpSolver<NX, NU>::factorize() {
   constexpr bool kSmallNu = NU != Eigen::Dynamic && NU <= 4;
   P_[n_] = Q_[n_];
-  P_[n_].diagonal() += seg_x(bx_.dl, n_) + seg_x(bx_.du, n_);
+  P_[n_].diagonal() += seg_x(bx_.D, n_);
   if (nt_ > 0) {
     P_[n_].noalias() += term_penalty_ * C_.transpose().lazyProduct(C_);
     W_ = C_.transpose();
+    Wk_[n_] = W_;
     G_.setZero();
   }
   for (int k = n_ - 1; k >= 0; --k) {
@@ -746,7 +738,7 @@ bool MpcQpSolver<NX, NU>::factorize() {
       Re_.noalias() += BtP_.lazyProduct(B_[k]);
       Ge_.noalias() += BtP_.lazyProduct(A_[k]);
     }
-    Re_.diagonal() += seg_u(bu_.dl, k) + seg_u(bu_.du, k);
+    Re_.diagonal() += seg_u(bu_.D, k);
     Re_.diagonal().array() += options_.regularization;
     Re_llt_[k].compute(Re_);
     if (Re_llt_[k].info() != Eigen::Success) return false;
@@ -761,28 +753,35 @@ bool MpcQpSolver<NX, NU>::factorize() {
       Re_llt_[k].solveInPlace(K_[k]);
     }
     if (nt_ > 0) {
-      // G += (B'W)' Re^{-1} (B'W);  W <- A'W + K'(B'W)
+      // M_k = -Re^{-1} B'W_{k+1};  G += (B'W)' Re^{-1} (B'W);  W_k = A'W + K'(B'W)
       if (sp) {
         Wt_ = W_.transpose();
         WtB_.setZero();
         for (int t = 0; t < nb; ++t) WtB_.col(bn[t].j) += bn[t].v * Wt_.col(bn[t].i);
         BW_ = WtB_.transpose();
-        PA_.setZero();  // W' A
-        for (int t = 0; t < na; ++t) PA_.col(an[t].j) += an[t].v * Wt_.col(an[t].i);
-        Wtmp_ = PA_.transpose();
       } else {
         BW_.noalias() = B_[k].transpose().lazyProduct(W_);
-        Wtmp_.noalias() = A_[k].transpose().lazyProduct(W_);
       }
-      Wtmp_.noalias() += K_[k].transpose().lazyProduct(BW_);
       RBW_ = BW_;
       if constexpr (kSmallNu) {
         chol_solve(Re_llt_[k].matrixLLT(), RBW_);
       } else {
         Re_llt_[k].solveInPlace(RBW_);
       }
+      Mk_[k] = -RBW_;
       G_.noalias() += BW_.transpose().lazyProduct(RBW_);
-      W_ = Wtmp_;
+      if (k >= 1) {
+        if (sp) {
+          PA_.setZero();  // W' A
+          for (int t = 0; t < na; ++t) PA_.col(an[t].j) += an[t].v * Wt_.col(an[t].i);
+          Wtmp_ = PA_.transpose();
+        } else {
+          Wtmp_.noalias() = A_[k].transpose().lazyProduct(W_);
+        }
+        Wtmp_.noalias() += K_[k].transpose().lazyProduct(BW_);
+        W_ = Wtmp_;
+        Wk_[k] = W_;
+      }
     }
     if (k >= 1) {
       MatXX& Pk = P_[k];
@@ -798,7 +797,7 @@ bool MpcQpSolver<NX, NU>::factorize() {
         Pk.noalias() += AtP_.lazyProduct(A_[k]);
       }
       Pk.noalias() += Ge_.transpose().lazyProduct(K_[k]);
-      Pk.diagonal() += seg_x(bx_.dl, k) + seg_x(bx_.du, k);
+      Pk.diagonal() += seg_x(bx_.D, k);
       He_ = Pk.transpose();
       Pk = 0.5 * (Pk + He_);
     }
@@ -815,179 +814,148 @@ bool MpcQpSolver<NX, NU>::factorize() {
 
 // ---- Newton step for the current right-hand side ----------------------------
 template <int NX, int NU>
-void MpcQpSolver<NX, NU>::solve_newton() {
-  constexpr bool kSmallNu = NU != Eigen::Dynamic && NU <= 4;
-  // Terminal rows: pass 0 gives dx_N^0, nu = G^{-1} (C dx_N^0 - rterm), pass 1
-  // folds nu in. When G is ill-conditioned (bounds nearly active, singular
-  // input cost) the computed nu misses C dx_N = rterm; iterative refinement
-  // nu += G^{-1} (C dx_N - rterm) with one more pass each, while it helps.
-  constexpr int kMaxRefine = 4;
-  const int passes = nt_ > 0 ? 2 + kMaxRefine : 1;
-  nup_.setZero();
-  double err_prev = kInf;
-  for (int pass = 0; pass < passes; ++pass) {
-    // Backward: p_N = g_N + C' nu; p_k = g_x + A' (P c + p) + K' g_u.
-    seg_x(pvec_, n_) = seg_x(gx_, n_);
-    if (nt_ > 0) {
-      nu_rhs_ = nup_ - term_penalty_ * rterm_;
-      seg_x(pvec_, n_).noalias() += C_.transpose().lazyProduct(nu_rhs_);
-    }
-    for (int k = n_ - 1; k >= 0; --k) {
-      tx_ = seg_x(pvec_, k + 1);
-      tx_.noalias() += P_[k + 1].lazyProduct(seg_x(rdyn_, k));
-      tu_ = seg_u(gu_, k);
-      tu_.noalias() += B_[k].transpose().lazyProduct(tx_);
-      auto kk = seg_u(kvec_, k);
-      if constexpr (kSmallNu) {
-        kk = -tu_;
-        chol_solve(Re_llt_[k].matrixLLT(), kk);
-      } else {
-        kk = -tu_;
-        Re_llt_[k].solveInPlace(kk);
-      }
-      if (k >= 1) {
-        auto p = seg_x(pvec_, k);
-        p = seg_x(gx_, k);
-        p.noalias() += A_[k].transpose().lazyProduct(tx_);
-        p.noalias() += K_[k].transpose().lazyProduct(tu_);
-      }
-    }
-    // Forward: du = K dx + k; dx+ = A dx + B du + c; pi+ = P dx + p.
-    seg_x(dx_, 0).setZero();
-    for (int k = 0; k < n_; ++k) {
-      auto du = seg_u(du_, k);
-      du = seg_u(kvec_, k);
-      du.noalias() += K_[k].lazyProduct(seg_x(dx_, k));
-      auto dxn = seg_x(dx_, k + 1);
-      dxn = seg_x(rdyn_, k);
-      dxn.noalias() += A_[k].lazyProduct(seg_x(dx_, k));
-      dxn.noalias() += B_[k].lazyProduct(du);
-      auto pn = seg_x(pip_, k + 1);
-      pn = seg_x(pvec_, k + 1);
-      pn.noalias() += P_[k + 1].lazyProduct(dxn);
-    }
-    if (nt_ == 0) break;
-    // C (dx_N - G dnu) = rterm  ->  dnu = G^{-1} (C dx_N - rterm).
-    nu_rhs_.noalias() = C_.lazyProduct(seg_x(dx_, n_));
-    nu_rhs_ -= rterm_;
-    if (pass >= 1) {
-      const double err = nu_rhs_.template lpNorm<Eigen::Infinity>();
-      const double target =
-          1e-3 * options_.tol_primal + 1e-14 * (1.0 + rterm_.template lpNorm<Eigen::Infinity>());
-      if (err <= target || err > 0.5 * err_prev) break;
-      err_prev = err;
-    }
-    if (pass + 1 >= passes) break;
-    nup_ += G_llt_.solve(nu_rhs_);
+void MpcQpSolver<NX, NU>::forward_pass(bool with_nu) {
+  // du = K dx + k (+ M nu); dx+ = A dx + B du + c.
+  seg_x(dx_, 0).setZero();
+  for (int k = 0; k < n_; ++k) {
+    auto du = seg_u(du_, k);
+    du = seg_u(kvec_, k);
+    du.noalias() += K_[k].lazyProduct(seg_x(dx_, k));
+    if (with_nu) du.noalias() += Mk_[k].lazyProduct(dnu_);
+    auto dxn = seg_x(dx_, k + 1);
+    dxn = seg_x(rdyn_, k);
+    dxn.noalias() += A_[k].lazyProduct(seg_x(dx_, k));
+    dxn.noalias() += B_[k].lazyProduct(du);
   }
 }
 
 template <int NX, int NU>
-void MpcQpSolver<NX, NU>::recover_bound_steps(bool corrector, double sigma_mu) {
-  auto rows = [&](Boxes& b, const Eigen::VectorXd& dy, int begin, int end) {
-    for (int i = begin; i < end; ++i) {
-      const bool soft = b.w(i) > 0.0;
-      if (std::isfinite(b.lb(i))) {
-        b.dll(i) = b.al(i) - b.dl(i) * dy(i);
-        b.dsl(i) = 0.0;
-        if (soft) {
-          const double s = b.sl(i), e = b.el(i);
-          const double rc2 = corrector ? sigma_mu - s * e - b.psl(i) : -s * e;
-          b.dsl(i) = (rc2 - s * b.rbl(i)) / e + (s / e) * b.dll(i);
-          b.del(i) = b.rbl(i) - b.dll(i);
-        }
-        b.dtl(i) = dy(i) + b.dsl(i) + b.rl(i);
-      }
-      if (std::isfinite(b.ub(i))) {
-        b.dlu(i) = b.au(i) + b.du(i) * dy(i);
-        b.dsu(i) = 0.0;
-        if (soft) {
-          const double s = b.su(i), e = b.eu(i);
-          const double rc2 = corrector ? sigma_mu - s * e - b.psu(i) : -s * e;
-          b.dsu(i) = (rc2 - s * b.rbu(i)) / e + (s / e) * b.dlu(i);
-          b.deu(i) = b.rbu(i) - b.dlu(i);
-        }
-        b.dtu(i) = -dy(i) + b.dsu(i) + b.ru(i);
-      }
+void MpcQpSolver<NX, NU>::solve_newton() {
+  constexpr bool kSmallNu = NU != Eigen::Dynamic && NU <= 4;
+  // One backward pass with the current terminal multiplier nu0:
+  // p_N = g_N + C' (nu0 - rho_t rterm) (rho_t: the terminal penalty),
+  // p_k = g_x + A' (P c + p) + K' g_u. The new multiplier nu = nu0 + dnu
+  // enters linearly through the stored sensitivity (k_k += M_k dnu), so it
+  // costs forward passes only. Starting from nu0 rather than 0 keeps the
+  // correction M_k dnu small near convergence (no cancellation of large terms).
+  seg_x(pvec_, n_) = seg_x(gx_, n_);
+  if (nt_ > 0) {
+    nu_rhs_ = tnu_ - term_penalty_ * rterm_;
+    seg_x(pvec_, n_).noalias() += C_.transpose().lazyProduct(nu_rhs_);
+  }
+  for (int k = n_ - 1; k >= 0; --k) {
+    tx_ = seg_x(pvec_, k + 1);
+    tx_.noalias() += P_[k + 1].lazyProduct(seg_x(rdyn_, k));
+    tu_ = seg_u(gu_, k);
+    tu_.noalias() += B_[k].transpose().lazyProduct(tx_);
+    auto kk = seg_u(kvec_, k);
+    kk = -tu_;
+    if constexpr (kSmallNu) {
+      chol_solve(Re_llt_[k].matrixLLT(), kk);
+    } else {
+      Re_llt_[k].solveInPlace(kk);
     }
-  };
-  rows(bx_, dx_, nx_, (n_ + 1) * nx_);
-  rows(bu_, du_, 0, n_ * nu_);
+    if (k >= 1) {
+      auto p = seg_x(pvec_, k);
+      p = seg_x(gx_, k);
+      p.noalias() += A_[k].transpose().lazyProduct(tx_);
+      p.noalias() += K_[k].transpose().lazyProduct(tu_);
+    }
+  }
+  nup_ = tnu_;
+  dnu_.setZero();
+  forward_pass(false);
+  if (nt_ > 0) {
+    // C (dx_N^0 - G nu) = rterm  ->  nu = G^{-1} (C dx_N^0 - rterm). When G is
+    // ill-conditioned (bounds nearly active, singular input cost) the computed
+    // nu misses C dx_N = rterm; iterative refinement nu += G^{-1} (C dx_N -
+    // rterm), one forward pass each, while it helps.
+    constexpr int kMaxRefine = 4;
+    const double target =
+        1e-3 * options_.tol_primal + 1e-14 * (1.0 + rterm_.template lpNorm<Eigen::Infinity>());
+    double err_prev = kInf;
+    for (int refine = 0; refine <= kMaxRefine; ++refine) {
+      nu_rhs_.noalias() = C_.lazyProduct(seg_x(dx_, n_));
+      nu_rhs_ -= rterm_;
+      if (refine >= 1) {
+        const double err = nu_rhs_.template lpNorm<Eigen::Infinity>();
+        if (err <= target || err > 0.5 * err_prev) break;
+        err_prev = err;
+      }
+      dnu_ += G_llt_.solve(nu_rhs_);
+      forward_pass(true);
+    }
+  }
+  nup_ = tnu_ + dnu_;
+  // New costates pi+_k = P_k dx_k + p_k + W_k dnu (p_k of the pass above).
+  for (int k = 1; k <= n_; ++k) {
+    auto pn = seg_x(pip_, k);
+    pn = seg_x(pvec_, k);
+    pn.noalias() += P_[k].lazyProduct(seg_x(dx_, k));
+    if (nt_ > 0) pn.noalias() += Wk_[k].lazyProduct(dnu_);
+  }
 }
 
 template <int NX, int NU>
-double MpcQpSolver<NX, NU>::max_step() const {
-  double alpha = 1e300;  // unclipped: the caller applies min(1, tau alpha)
+double MpcQpSolver<NX, NU>::recover_bound_steps(bool corrector, double sigma_mu) {
+  // Step of every row and the largest step to the boundary (unclipped: the
+  // caller applies min(1, tau alpha)).
+  double alpha = 1e300;
   auto ratio = [&](double v, double dv) {
     if (dv < 0.0) alpha = std::min(alpha, -v / dv);
   };
-  auto rows = [&](const Boxes& b, int begin, int end) {
-    for (int i = begin; i < end; ++i) {
-      const bool soft = b.w(i) > 0.0;
-      if (std::isfinite(b.lb(i))) {
-        ratio(b.tl(i), b.dtl(i));
-        ratio(b.ll(i), b.dll(i));
-        if (soft) {
-          ratio(b.sl(i), b.dsl(i));
-          ratio(b.el(i), b.del(i));
-        }
-      }
-      if (std::isfinite(b.ub(i))) {
-        ratio(b.tu(i), b.dtu(i));
-        ratio(b.lu(i), b.dlu(i));
-        if (soft) {
-          ratio(b.su(i), b.dsu(i));
-          ratio(b.eu(i), b.deu(i));
-        }
-      }
+  auto rows = [&](Boxes& B, const Eigen::VectorXd& dy) {
+    for (int j = 0; j < B.nh; ++j) {
+      const double sdy = B.sg(j) * dy(B.idx[j]);
+      B.dl(j) = B.a(j) - B.d(j) * sdy;
+      B.dt(j) = sdy + B.r(j);
+      ratio(B.t(j), B.dt(j));
+      ratio(B.l(j), B.dl(j));
+    }
+    for (int j = B.nh; j < B.m; ++j) {
+      const double sdy = B.sg(j) * dy(B.idx[j]);
+      B.dl(j) = B.a(j) - B.d(j) * sdy;
+      const double s = B.s(j), e = B.e(j);
+      double rc2 = -s * e;
+      if (corrector) rc2 += sigma_mu - B.ps(j);
+      B.ds(j) = (rc2 - s * B.rb(j)) / e + (s / e) * B.dl(j);
+      B.de(j) = B.rb(j) - B.dl(j);
+      B.dt(j) = sdy + B.ds(j) + B.r(j);
+      ratio(B.t(j), B.dt(j));
+      ratio(B.l(j), B.dl(j));
+      ratio(s, B.ds(j));
+      ratio(e, B.de(j));
     }
   };
-  rows(bx_, nx_, (n_ + 1) * nx_);
-  rows(bu_, 0, n_ * nu_);
+  rows(bx_, dx_);
+  rows(bu_, du_);
   return alpha;
 }
 
 template <int NX, int NU>
 double MpcQpSolver<NX, NU>::trial_gap(double a) const {
   double s = 0.0;
-  auto rows = [&](const Boxes& b, int begin, int end) {
-    for (int i = begin; i < end; ++i) {
-      if (std::isfinite(b.lb(i))) {
-        s += (b.tl(i) + a * b.dtl(i)) * (b.ll(i) + a * b.dll(i));
-        if (b.w(i) > 0.0) s += (b.sl(i) + a * b.dsl(i)) * (b.el(i) + a * b.del(i));
-      }
-      if (std::isfinite(b.ub(i))) {
-        s += (b.tu(i) + a * b.dtu(i)) * (b.lu(i) + a * b.dlu(i));
-        if (b.w(i) > 0.0) s += (b.su(i) + a * b.dsu(i)) * (b.eu(i) + a * b.deu(i));
-      }
-    }
-  };
-  rows(bx_, nx_, (n_ + 1) * nx_);
-  rows(bu_, 0, n_ * nu_);
+  for (const Boxes* B : {&bx_, &bu_}) {
+    for (int j = 0; j < B->m; ++j) s += (B->t(j) + a * B->dt(j)) * (B->l(j) + a * B->dl(j));
+    for (int j = B->nh; j < B->m; ++j) s += (B->s(j) + a * B->ds(j)) * (B->e(j) + a * B->de(j));
+  }
   return s;
 }
 
 template <int NX, int NU>
 void MpcQpSolver<NX, NU>::store_affine_products() {
-  auto rows = [&](Boxes& b, int begin, int end) {
-    for (int i = begin; i < end; ++i) {
-      b.pl(i) = b.dtl(i) * b.dll(i);
-      b.pu(i) = b.dtu(i) * b.dlu(i);
-      b.psl(i) = b.dsl(i) * b.del(i);
-      b.psu(i) = b.dsu(i) * b.deu(i);
-    }
-  };
-  rows(bx_, nx_, (n_ + 1) * nx_);
-  rows(bu_, 0, n_ * nu_);
+  for (Boxes* B : {&bx_, &bu_}) {
+    const int m = B->m, nh = B->nh;
+    B->pt.head(m) = B->dt.head(m).cwiseProduct(B->dl.head(m));
+    B->ps.segment(nh, m - nh) = B->ds.segment(nh, m - nh).cwiseProduct(B->de.segment(nh, m - nh));
+  }
 }
 
 template <int NX, int NU>
 void MpcQpSolver<NX, NU>::clear_affine_products() {
-  for (Boxes* b : {&bx_, &bu_}) {
-    b->pl.setZero();
-    b->pu.setZero();
-    b->psl.setZero();
-    b->psu.setZero();
+  for (Boxes* B : {&bx_, &bu_}) {
+    B->pt.setZero();
+    B->ps.setZero();
   }
 }
 
@@ -998,29 +966,13 @@ void MpcQpSolver<NX, NU>::take_step(double a) {
   u_.head(eu) += a * du_.head(eu);
   pi_.segment(nx_, n_ * nx_) += a * (pip_.segment(nx_, n_ * nx_) - pi_.segment(nx_, n_ * nx_));
   if (nt_ > 0) tnu_ += a * (nup_ - tnu_);
-  auto rows = [&](Boxes& b, int begin, int end) {
-    for (int i = begin; i < end; ++i) {
-      const bool soft = b.w(i) > 0.0;
-      if (std::isfinite(b.lb(i))) {
-        b.tl(i) += a * b.dtl(i);
-        b.ll(i) += a * b.dll(i);
-        if (soft) {
-          b.sl(i) += a * b.dsl(i);
-          b.el(i) += a * b.del(i);
-        }
-      }
-      if (std::isfinite(b.ub(i))) {
-        b.tu(i) += a * b.dtu(i);
-        b.lu(i) += a * b.dlu(i);
-        if (soft) {
-          b.su(i) += a * b.dsu(i);
-          b.eu(i) += a * b.deu(i);
-        }
-      }
-    }
-  };
-  rows(bx_, nx_, ex);
-  rows(bu_, 0, eu);
+  for (Boxes* B : {&bx_, &bu_}) {
+    const int m = B->m, nh = B->nh;
+    B->t.head(m) += a * B->dt.head(m);
+    B->l.head(m) += a * B->dl.head(m);
+    B->s.segment(nh, m - nh) += a * B->ds.segment(nh, m - nh);
+    B->e.segment(nh, m - nh) += a * B->de.segment(nh, m - nh);
+  }
 }
 
 // ---- main loop -----------------------------------------------------------------
@@ -1037,6 +989,8 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
     summary_.status = s;
     summary_.objective = objective();
     summary_.solve_time_us = elapsed_us();
+    bx_.scatter_multipliers(0, (n_ + 1) * nx_);
+    bu_.scatter_multipliers(0, n_ * nu_);
     has_solution_ = summary_.IsSolutionUsable() || s == SolveStatus::kIterationLimit ||
                     s == SolveStatus::kTimeLimit;
     prev_n_ = n_;
@@ -1078,14 +1032,21 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
     const double gap = complementarity_sum();
     summary_.gap = gap;
     summary_.iterations = it;
-    const double fobj = objective();
+    // The objective only scales the gap tests; evaluated when one is decided.
+    double fobj_cache = std::numeric_limits<double>::quiet_NaN();
+    auto gap_scale = [&] {
+      if (std::isnan(fobj_cache)) fobj_cache = objective();
+      return 1.0 + std::abs(fobj_cache);
+    };
     const bool ok_p = summary_.primal_residual <= options_.tol_primal;
     const bool ok_d = summary_.dual_residual <= options_.tol_dual;
-    const bool ok_g = gap <= options_.tol_gap * (1.0 + std::abs(fobj));
-    if (ok_p && ok_d && ok_g) return finish(SolveStatus::kSolved);
-    const bool near = summary_.primal_residual <= 1e3 * options_.tol_primal &&
-                      summary_.dual_residual <= 1e3 * options_.tol_dual &&
-                      gap <= 1e3 * options_.tol_gap * (1.0 + std::abs(fobj));
+    if (ok_p && ok_d && (gap <= options_.tol_gap || gap <= options_.tol_gap * gap_scale()))
+      return finish(SolveStatus::kSolved);
+    auto near = [&] {
+      return summary_.primal_residual <= 1e3 * options_.tol_primal &&
+             summary_.dual_residual <= 1e3 * options_.tol_dual &&
+             gap <= 1e3 * options_.tol_gap * gap_scale();
+    };
     // Divergence tests: unbounded primal (dual infeasible) or multipliers that
     // grow without bound while the primal residual stalls (primal infeasible).
     const double zmax = std::max(x_.head((n_ + 1) * nx_).template lpNorm<Eigen::Infinity>(),
@@ -1094,31 +1055,28 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
     if (zmax > options_.divergence_threshold) return finish(SolveStatus::kDualInfeasible);
     double ymax = pi_.segment(nx_, n_ * nx_).template lpNorm<Eigen::Infinity>();
     if (nt_ > 0) ymax = std::max(ymax, tnu_.template lpNorm<Eigen::Infinity>());
-    ymax = std::max(ymax, bx_.ll.template lpNorm<Eigen::Infinity>());
-    ymax = std::max(ymax, bx_.lu.template lpNorm<Eigen::Infinity>());
-    ymax = std::max(ymax, bu_.ll.template lpNorm<Eigen::Infinity>());
-    ymax = std::max(ymax, bu_.lu.template lpNorm<Eigen::Infinity>());
+    if (bx_.m > 0) ymax = std::max(ymax, bx_.l.head(bx_.m).template lpNorm<Eigen::Infinity>());
+    if (bu_.m > 0) ymax = std::max(ymax, bu_.l.head(bu_.m).template lpNorm<Eigen::Infinity>());
     rp_hist[it % 64] = summary_.primal_residual;
     if (!ok_p) {
       if (ymax > options_.divergence_threshold * lin_scale_)
         return finish(SolveStatus::kPrimalInfeasible);
       if (it >= 20 && summary_.primal_residual > 0.5 * rp_hist[(it - 10) % 64] &&
-          gap < 1e-6 * (1.0 + std::abs(fobj)) && ymax > 1e4 * lin_scale_)
+          ymax > 1e4 * lin_scale_ && gap < 1e-6 * gap_scale())
         return finish(SolveStatus::kPrimalInfeasible);
     }
     if (it >= options_.max_iterations)
-      return finish(near ? SolveStatus::kSolvedInaccurate : SolveStatus::kIterationLimit);
+      return finish(near() ? SolveStatus::kSolvedInaccurate : SolveStatus::kIterationLimit);
     if (options_.time_limit_us > 0.0 && elapsed_us() > options_.time_limit_us)
-      return finish(near ? SolveStatus::kSolvedInaccurate : SolveStatus::kTimeLimit);
+      return finish(near() ? SolveStatus::kSolvedInaccurate : SolveStatus::kTimeLimit);
 
     // Predictor (affine scaling) step.
     const double mu = gap / m;
     barrier_terms(false, 0.0);
     if (!factorize())
-      return finish(near ? SolveStatus::kSolvedInaccurate : SolveStatus::kNumericalFailure);
+      return finish(near() ? SolveStatus::kSolvedInaccurate : SolveStatus::kNumericalFailure);
     solve_newton();
-    recover_bound_steps(false, 0.0);
-    const double a_aff = std::min(1.0, max_step());
+    const double a_aff = std::min(1.0, recover_bound_steps(false, 0.0));
     const double mu_aff = trial_gap(a_aff) / m;
     const double ratio = mu > 0.0 ? mu_aff / mu : 0.0;
     const double sigma = std::clamp(ratio * ratio * ratio, 0.0, 1.0);
@@ -1126,8 +1084,7 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
     store_affine_products();
     barrier_terms(true, sigma * mu);
     solve_newton();
-    recover_bound_steps(true, sigma * mu);
-    double alpha = std::min(1.0, tau * max_step());
+    double alpha = std::min(1.0, tau * recover_bound_steps(true, sigma * mu));
     // Safeguard: when the second-order (Mehrotra) term makes the step increase
     // the complementarity or stall, fall back to a pure centring step.
     if (trial_gap(alpha) > gap * (1.0 - 0.05 * alpha) || alpha < 0.1 * a_aff) {
@@ -1135,11 +1092,10 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
       const double sigma_c = std::max(sigma, 0.2);
       barrier_terms(true, sigma_c * mu);
       solve_newton();
-      recover_bound_steps(true, sigma_c * mu);
-      alpha = std::min(1.0, tau * max_step());
+      alpha = std::min(1.0, tau * recover_bound_steps(true, sigma_c * mu));
     }
     if (!(alpha > 1e-12))
-      return finish(near ? SolveStatus::kSolvedInaccurate : SolveStatus::kNumericalFailure);
+      return finish(near() ? SolveStatus::kSolvedInaccurate : SolveStatus::kNumericalFailure);
 #ifdef QUADGNC_OPT_TRACE
     std::fprintf(stderr,
                  "it %d rp %.3e rd %.3e gap %.3e a_aff %.3e sigma %.3e alpha %.3e ymax %.3e\n", it,

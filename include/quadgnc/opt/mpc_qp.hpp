@@ -200,21 +200,27 @@ class MpcQpSolver {
   UCBlock us(int k) const { return seg_u(u_, k); }
   XCBlock pis(int k) const { return seg_x(pi_, k); }
 
-  // One group of box rows (all states or all inputs) in flat storage, the
-  // same layout as the variable. Lower row: y - lb + s = t, upper row:
-  // ub - y + s = t, t >= 0 with multiplier l >= 0; soft rows add s >= 0 with
-  // multiplier e >= 0 and w - l - e = 0 (hard rows keep s = 0).
+  // One group of box rows (all states or all inputs). Data and results are
+  // flat (the layout of the variable); the iteration works on a compact list
+  // of the finite bound sides of the active horizon, built at the start of
+  // each solve (hard rows first, then soft), so every per-iteration loop is
+  // branch-free over rows that exist. Row j: sg (y - b) + s - t = 0 with
+  // sg = +1 (lower, b = lb) or -1 (upper, b = ub), t, l >= 0; soft rows add
+  // s >= 0 with multiplier e >= 0 and w - l - e = 0 (hard rows keep s = 0).
   struct Boxes {
-    Eigen::VectorXd lb, ub, w;           // bounds, soft weight (0 = hard)
-    Eigen::VectorXd tl, tu, ll, lu;      // slacks and multipliers
-    Eigen::VectorXd sl, su, el, eu;      // soft violation and its multiplier
-    Eigen::VectorXd dtl, dtu, dll, dlu;  // steps
-    Eigen::VectorXd dsl, dsu, del, deu;
-    Eigen::VectorXd rl, ru, rbl, rbu;  // residuals rho_a (slack eq.), rho_b (soft dual)
-    Eigen::VectorXd al, au, dl, du;    // Newton: dlambda = a -/+ d dy
-    Eigen::VectorXd pl, pu, psl, psu;  // affine products (Mehrotra corrector)
-    Eigen::VectorXd g;                 // gradient contribution to the Newton system
+    Eigen::VectorXd lb, ub, w;       // flat bounds, soft weight (0 = hard)
+    Eigen::VectorXd ll, lu;          // flat multipliers (results, warm start)
+    Eigen::VectorXd D, g;            // flat diagonal / gradient of the Newton system
+    int m = 0, nh = 0;               // active rows, hard rows [0, nh)
+    std::vector<int> idx;            // variable index (flat) of each row
+    Eigen::VectorXd sg, b, cw, wd;   // sign, bound, weight, box width
+    Eigen::VectorXd t, l, s, e;      // slacks and multipliers
+    Eigen::VectorXd dt, dl, ds, de;  // steps
+    Eigen::VectorXd r, rb, a, d;     // residuals rho_a, rho_b; Newton dl = a - sg d dy
+    Eigen::VectorXd pt, ps;          // affine products (Mehrotra corrector)
     void resize(int n);
+    void build(int begin, int end);  // compact rows of flat range [begin, end)
+    void scatter_multipliers(int begin, int end);
   };
 
   void check_stage(int k, int last, const char* field) const;
@@ -225,10 +231,10 @@ class MpcQpSolver {
   void barrier_terms(bool corrector, double sigma_mu);
   bool factorize();
   void solve_newton();
-  void recover_bound_steps(bool corrector, double sigma_mu);
+  void forward_pass(bool with_nu);
+  double recover_bound_steps(bool corrector, double sigma_mu);
   void store_affine_products();
   void clear_affine_products();
-  double max_step() const;
   double trial_gap(double alpha) const;
   void take_step(double alpha);
   double complementarity_sum() const;
@@ -274,7 +280,7 @@ class MpcQpSolver {
   Eigen::VectorXd rdyn_, rx_, ru_;  // dynamics defect, stationarity (x, u)
   StateVec rterm_;
   Eigen::VectorXd dx_, du_, pip_;  // steps and new costates
-  StateVec nup_;
+  StateVec nup_, dnu_;
   std::vector<MatXX> P_;
   std::vector<MatUX> K_;
   std::vector<Eigen::LLT<MatUU>> Re_llt_;
@@ -282,6 +288,12 @@ class MpcQpSolver {
   Eigen::VectorXd gx_, gu_;      // Newton gradient (flat)
   MatXX W_, Wtmp_;
   MatUX BW_, RBW_;
+  // Terminal sensitivities stored by the factorisation: d p_k / d nu = W_k
+  // (k = 1..N) and d k_k / d nu = M_k = -Re_k^{-1} B_k' W_{k+1}, so the
+  // multiplier enters each Newton solve by forward passes only (one backward
+  // pass per right-hand side).
+  std::vector<MatXX> Wk_;
+  std::vector<MatUX> Mk_;
   MatXX G_;
   Eigen::LLT<MatXX> G_llt_;
   StateVec nu_rhs_;
