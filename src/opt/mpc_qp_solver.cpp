@@ -224,8 +224,6 @@ void MpcQpSolver<NX, NU>::setup(const MpcQpDims& dims, const MpcQpOptions& optio
   kvec_.setZero(N * nu_);
   gx_.setZero((N + 1) * nx_);
   gu_.setZero(N * nu_);
-  W_ = MatXX::Zero(nx_, nx_);
-  Wtmp_ = MatXX::Zero(nx_, nx_);
   BW_ = MatUX::Zero(nu_, nx_);
   RBW_ = MatUX::Zero(nu_, nx_);
   G_ = MatXX::Zero(nx_, nx_);
@@ -713,8 +711,7 @@ bool MpcQpSolver<NX, NU>::factorize() {
   P_[n_].diagonal() += seg_x(bx_.D, n_);
   if (nt_ > 0) {
     P_[n_].noalias() += term_penalty_ * C_.transpose().lazyProduct(C_);
-    W_ = C_.transpose();
-    Wk_[n_] = W_;
+    Wk_[n_] = C_.transpose();
     G_.setZero();
   }
   for (int k = n_ - 1; k >= 0; --k) {
@@ -755,12 +752,12 @@ bool MpcQpSolver<NX, NU>::factorize() {
     if (nt_ > 0) {
       // M_k = -Re^{-1} B'W_{k+1};  G += (B'W)' Re^{-1} (B'W);  W_k = A'W + K'(B'W)
       if (sp) {
-        Wt_ = W_.transpose();
+        Wt_ = Wk_[k + 1].transpose();
         WtB_.setZero();
         for (int t = 0; t < nb; ++t) WtB_.col(bn[t].j) += bn[t].v * Wt_.col(bn[t].i);
         BW_ = WtB_.transpose();
       } else {
-        BW_.noalias() = B_[k].transpose().lazyProduct(W_);
+        BW_.noalias() = B_[k].transpose().lazyProduct(Wk_[k + 1]);
       }
       RBW_ = BW_;
       if constexpr (kSmallNu) {
@@ -774,13 +771,11 @@ bool MpcQpSolver<NX, NU>::factorize() {
         if (sp) {
           PA_.setZero();  // W' A
           for (int t = 0; t < na; ++t) PA_.col(an[t].j) += an[t].v * Wt_.col(an[t].i);
-          Wtmp_ = PA_.transpose();
+          Wk_[k] = PA_.transpose();
         } else {
-          Wtmp_.noalias() = A_[k].transpose().lazyProduct(W_);
+          Wk_[k].noalias() = A_[k].transpose().lazyProduct(Wk_[k + 1]);
         }
-        Wtmp_.noalias() += K_[k].transpose().lazyProduct(BW_);
-        W_ = Wtmp_;
-        Wk_[k] = W_;
+        Wk_[k].noalias() += K_[k].transpose().lazyProduct(BW_);
       }
     }
     if (k >= 1) {

@@ -27,10 +27,15 @@
 // equality-constrained LQ problem solved by a Riccati recursion, O(N (nx^3 +
 // nu^3)) per iteration. The terminal equality is handled without enlarging
 // the recursion: the factorisation does not depend on the terminal multiplier
-// nu, so one backward pass of the sensitivity W_k = (A_k + B_k K_k)' W_{k+1},
-// W_N = C', gives the n_t x n_t Schur complement G = sum_k W_{k+1}' B_k Re_k^{-1}
-// B_k' W_{k+1}; each right-hand side is then solved by a base pass, a solve
-// with G for nu, and a second pass with nu folded into the terminal gradient.
+// nu, so the same backward recursion carries the sensitivity W_k = (A_k +
+// B_k K_k)' W_{k+1}, W_N = C', stored per stage with M_k = -Re_k^{-1} B_k'
+// W_{k+1}, and the n_t x n_t Schur complement G = sum_k W_{k+1}' B_k Re_k^{-1}
+// B_k' W_{k+1}. Each right-hand side then costs one backward pass (at the
+// current multiplier nu0), one forward pass, a solve with G for the change
+// dnu, and one forward pass with k_k + M_k dnu (plus one per refinement step
+// when G is ill-conditioned); the costates are P_k dx_k + p_k + W_k dnu.
+// Box rows are kept as a compact list of the finite bound sides (built per
+// solve), so a bound at +-infinity costs nothing per iteration.
 //
 // Real-time use: setup() sizes every buffer (allocates); the set_*() updates
 // and solve() allocate nothing. The horizon can be shortened per solve
@@ -286,7 +291,6 @@ class MpcQpSolver {
   std::vector<Eigen::LLT<MatUU>> Re_llt_;
   Eigen::VectorXd pvec_, kvec_;  // linear Riccati terms (flat)
   Eigen::VectorXd gx_, gu_;      // Newton gradient (flat)
-  MatXX W_, Wtmp_;
   MatUX BW_, RBW_;
   // Terminal sensitivities stored by the factorisation: d p_k / d nu = W_k
   // (k = 1..N) and d k_k / d nu = M_k = -Re_k^{-1} B_k' W_{k+1}, so the
