@@ -14,6 +14,7 @@ void add_run_command(CLI::App& app);
 void add_plan_command(CLI::App& app);
 void add_compare_command(CLI::App& app);
 void add_bench_command(CLI::App& app);
+void add_montecarlo_command(CLI::App& app);
 
 /// `plan --json` content of TBVP / tracking (mpc_plan.cpp).
 nlohmann::json mpc_plan_json(const flight::FlightConfig& config);

@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   quadgnc::cli::add_compare_command(app);
   quadgnc::cli::add_simulate_command(app);
   quadgnc::cli::add_bench_command(app);
+  quadgnc::cli::add_montecarlo_command(app);
 
   try {
     app.parse(argc, argv);

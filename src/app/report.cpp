@@ -259,6 +259,138 @@ constexpr const char* kScript = R"html(
 </html>
 )html";
 
+/// The plotly.min.js text to inline (InputError("report") if missing).
+std::string read_plotly(const std::string& plotly_js_path) {
+  std::ifstream js(plotly_js_path, std::ios::binary);
+  if (!js) {
+    throw InputError("report", "plotly.js not found at '" + plotly_js_path +
+                                   "': run scripts/install-deps.sh (npm ci in report/) or set "
+                                   "QUADGNC_PLOTLY_JS to a plotly.min.js");
+  }
+  std::ostringstream lib;
+  lib << js.rdbuf();
+  if (lib.str().find("</script") != std::string::npos) {
+    throw InputError("report",
+                     "'" + plotly_js_path + "' contains '</script' and cannot be inlined");
+  }
+  return lib.str();
+}
+
+/// head, plotly, body, the data as JSON, script: one self-contained page.
+void write_page(const std::string& path, const char* head, const std::string& plotly,
+                const char* body, const json& data, const char* script) {
+  std::ofstream out(path, std::ios::binary);
+  if (!out) throw InputError("--out", "cannot write '" + path + "'");
+  out << head << plotly << body << script_safe(data.dump()) << script;
+  if (!out) throw InputError("--out", "failed while writing '" + path + "'");
+}
+
+// The campaign page: summary table, dispersion histograms and scatter plots.
+constexpr const char* kCampaignHead = R"html(<!DOCTYPE html>
+<html lang="en">
+<head>
+<meta charset="utf-8">
+<title>quadgnc Monte-Carlo report</title>
+<style>
+body { font-family: system-ui, sans-serif; margin: 1em 2em; color: #222; }
+h1 { font-size: 1.4em; margin-bottom: 0.2em; }
+.sub { color: #666; margin-top: 0; }
+.row { display: flex; flex-wrap: wrap; }
+.fig { width: 540px; height: 380px; margin: 0.5em; }
+table { border-collapse: collapse; font-size: 0.9em; }
+td { padding: 1px 10px; border-bottom: 1px solid #eee; }
+td:first-child { color: #555; }
+#check { color: #888; font-size: 0.8em; }
+</style>
+<script>window.quadgncErrors = 0; window.onerror = function () { window.quadgncErrors++; };</script>
+<script>
+)html";
+
+constexpr const char* kCampaignBody = R"html(
+</script>
+</head>
+<body>
+<h1 id="title">quadgnc Monte-Carlo report</h1>
+<p class="sub" id="subtitle"></p>
+<table id="summary"></table>
+<h2>Distributions</h2>
+<div class="row" id="hists"></div>
+<h2>Outcome against the dispersions</h2>
+<div class="row" id="scatters"></div>
+<pre id="check">pending</pre>
+<script type="application/json" id="data">
+)html";
+
+constexpr const char* kCampaignScript = R"html(
+</script>
+<script>
+(function () {
+  var D = JSON.parse(document.getElementById('data').textContent);
+  var S = D.summary, R = D.runs, cfg = { responsive: true, displaylogo: false };
+  document.getElementById('title').textContent = 'quadgnc Monte-Carlo report: ' + S.scenario;
+  document.getElementById('subtitle').textContent =
+      S.runs + ' runs, seed ' + S.seed + ', ' + S.threads + ' threads, ' +
+      S.wall_time_s.toFixed(1) + ' s wall. Success: ' + S.success_criterion +
+      '. Green: success, red: failure.';
+  var tbl = document.getElementById('summary');
+  ['success_rate', 'successes', 'errors', 'diverged', 'runs_with_fallback', 'final_error_m',
+   'max_tilt_deg', 'max_rotor_force_n', 'solve_median_us', 'solve_max_us', 'saturation_time_s',
+   'dispersions', 'runs_per_s'].forEach(function (k) {
+    var v = S[k], row = tbl.insertRow();
+    row.insertCell().textContent = k;
+    row.insertCell().textContent =
+        (typeof v === 'number') ? String(Math.round(v * 1e6) / 1e6) : JSON.stringify(v);
+  });
+  var colors = R.success.map(function (s) { return s ? '#2ca02c' : '#d62728'; });
+  var plots = [];
+  function div(parent) {
+    var d = document.createElement('div');
+    d.className = 'fig';
+    document.getElementById(parent).appendChild(d);
+    return d;
+  }
+  function hist(key, label, limit) {
+    var shapes = limit === undefined ? [] : [{ type: 'line', x0: limit, x1: limit, y0: 0, y1: 1,
+        yref: 'paper', line: { color: '#d62728', dash: 'dash' } }];
+    plots.push(Plotly.newPlot(div('hists'), [{ type: 'histogram', x: R[key],
+        marker: { color: '#1f77b4' } }], { title: { text: label }, shapes: shapes,
+        xaxis: { title: { text: label } }, yaxis: { title: { text: 'runs' } },
+        margin: { t: 40, r: 20, b: 45, l: 55 } }, cfg));
+  }
+  function scatter(xk, xl, yk, yl) {
+    plots.push(Plotly.newPlot(div('scatters'), [{ type: 'scatter', mode: 'markers', x: R[xk],
+        y: R[yk], text: R.run.map(function (r) { return 'run ' + r; }),
+        marker: { color: colors, size: 5 } }], { title: { text: yl + ' vs ' + xl },
+        xaxis: { title: { text: xl } }, yaxis: { title: { text: yl } },
+        margin: { t: 40, r: 20, b: 45, l: 60 } }, cfg));
+  }
+  var crit = S.success_criterion.match(/< ([0-9.eE+-]+) m/);
+  hist('final_error_m', 'final position error [m]', crit ? Number(crit[1]) : undefined);
+  hist('max_tilt_deg', 'peak tilt [deg]');
+  hist('max_rotor_force_n', 'peak rotor force [N]');
+  hist('solve_max_us', 'max solve time per run [µs]');
+  hist('mass_kg', 'true mass [kg]');
+  hist('wind_n', 'wind force [N]');
+  scatter('mass_kg', 'true mass [kg]', 'final_error_m', 'final error [m]');
+  scatter('wind_n', 'wind force [N]', 'final_error_m', 'final error [m]');
+  scatter('ixx_kgm2', 'true Ixx [kg m²]', 'max_tilt_deg', 'peak tilt [deg]');
+  scatter('wind_n', 'wind force [N]', 'max_tilt_deg', 'peak tilt [deg]');
+  scatter('mass_kg', 'true mass [kg]', 'max_rotor_force_n', 'peak rotor force [N]');
+  scatter('dp0_m', '|initial position offset| [m]', 'final_error_m', 'final error [m]');
+  Promise.all(plots).then(function () {
+    document.getElementById('check').textContent = 'runs=' + R.run.length + ' errors=' +
+        window.quadgncErrors + ' plots=' + document.querySelectorAll('.js-plotly-plot').length;
+  }, function (e) {
+    window.quadgncErrors++;
+    document.getElementById('check').textContent = 'errors=' + window.quadgncErrors +
+        ' failure=' + String(e);
+  });
+})();
+</script>
+</body>
+</html>
+)html";
+
 }  // namespace
 
 std::string default_plotly_js_path() {
@@ -323,22 +455,40 @@ json report_data(const flight::FlightConfig& config, const flight::FlightResult&
 
 void write_report(const std::string& path, const flight::FlightConfig& config,
                   const flight::FlightResult& result, const std::string& plotly_js_path) {
-  std::ifstream js(plotly_js_path, std::ios::binary);
-  if (!js) {
-    throw InputError("report", "plotly.js not found at '" + plotly_js_path +
-                                   "': run scripts/install-deps.sh (npm ci in report/) or set "
-                                   "QUADGNC_PLOTLY_JS to a plotly.min.js");
-  }
-  std::ostringstream lib;
-  lib << js.rdbuf();
-  if (lib.str().find("</script") != std::string::npos) {
-    throw InputError("report",
-                     "'" + plotly_js_path + "' contains '</script' and cannot be inlined");
-  }
-  std::ofstream out(path, std::ios::binary);
-  if (!out) throw InputError("--out", "cannot write '" + path + "'");
-  out << kHead << lib.str() << kBody << script_safe(report_data(config, result).dump()) << kScript;
-  if (!out) throw InputError("--out", "failed while writing '" + path + "'");
+  write_page(path, kHead, read_plotly(plotly_js_path), kBody, report_data(config, result), kScript);
+}
+
+json campaign_report_data(const json& summary, const CampaignResult& result) {
+  json d;
+  d["summary"] = summary;
+  json cols = json::object();
+  auto col = [&](const char* name, auto get) {
+    json v = json::array();
+    for (const auto& r : result.runs) v.push_back(finite_or_null(get(r)));
+    cols[name] = v;
+  };
+  col("run", [](const MonteCarloRun& r) { return double(r.run); });
+  col("mass_kg", [](const MonteCarloRun& r) { return r.mass_kg; });
+  col("ixx_kgm2", [](const MonteCarloRun& r) { return r.inertia_diag_kgm2.x(); });
+  col("iyy_kgm2", [](const MonteCarloRun& r) { return r.inertia_diag_kgm2.y(); });
+  col("izz_kgm2", [](const MonteCarloRun& r) { return r.inertia_diag_kgm2.z(); });
+  col("wind_n", [](const MonteCarloRun& r) { return r.draw.wind_force_local_N.norm(); });
+  col("dp0_m", [](const MonteCarloRun& r) { return r.draw.position_offset_m.norm(); });
+  col("dv0_mps", [](const MonteCarloRun& r) { return r.draw.velocity_offset_mps.norm(); });
+  col("final_error_m", [](const MonteCarloRun& r) { return r.summary.final_position_error_m; });
+  col("max_tilt_deg", [](const MonteCarloRun& r) { return r.summary.max_tilt_deg; });
+  col("max_rotor_force_n", [](const MonteCarloRun& r) { return r.summary.max_rotor_force_N; });
+  col("solve_max_us", [](const MonteCarloRun& r) { return r.summary.solve_time.max_us; });
+  col("solve_median_us", [](const MonteCarloRun& r) { return r.summary.solve_time.median_us; });
+  col("success", [](const MonteCarloRun& r) { return r.success ? 1.0 : 0.0; });
+  d["runs"] = cols;
+  return d;
+}
+
+void write_campaign_report(const std::string& path, const json& data,
+                           const std::string& plotly_js_path) {
+  write_page(path, kCampaignHead, read_plotly(plotly_js_path), kCampaignBody, data,
+             kCampaignScript);
 }
 
 }  // namespace quadgnc::app

@@ -6,6 +6,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "quadgnc/app/montecarlo.hpp"
 #include "quadgnc/app/toml_reader.hpp"
 #include "quadgnc/error.hpp"
 
@@ -135,11 +136,24 @@ void read_guidance(TableReader t, flight::GuidanceSettings& g) {
   t.finish();
 }
 
-void read_reference(TableReader t, flight::ReferenceSettings& r, const std::string& base_dir) {
+/// A reference point below the altitude floor cannot be tracked within the
+/// bounds: reject it here, naming the key, rather than fly to the floor.
+void check_above_floor(TableReader& t, std::string_view key, const Eigen::Vector3d& p,
+                       double z_min_m) {
+  if (p.z() < z_min_m) {
+    t.fail(key, "z = " + std::to_string(p.z()) +
+                    " is below the altitude floor guidance.bounds.z_min_m (" +
+                    std::to_string(z_min_m) + " m)");
+  }
+}
+
+void read_reference(TableReader t, flight::ReferenceSettings& r, const std::string& base_dir,
+                    double z_min_m) {
   r.type = t.string("type", r.type, {"step", "waypoints", "figure8", "csv"});
   if (r.type == "step") {
     r.step_time_s = t.number("time_s", r.step_time_s, NumberCheck::kNonNegative);
     r.step_position_m = t.vec3("position_m");
+    if (r.step_position_m) check_above_floor(t, "position_m", *r.step_position_m, z_min_m);
   } else if (r.type == "waypoints") {
     auto times = t.numbers("times_s", 1);
     auto points = t.vec3_list("positions_m");
@@ -151,10 +165,12 @@ void read_reference(TableReader t, flight::ReferenceSettings& r, const std::stri
     for (std::size_t i = 1; i < times->size(); ++i) {
       if (!((*times)[i] > (*times)[i - 1])) t.fail("times_s", "must be strictly increasing");
     }
+    for (const auto& p : *points) check_above_floor(t, "positions_m", p, z_min_m);
     r.times_s = *times;
     r.positions_m = *points;
   } else if (r.type == "figure8") {
     r.center_m = t.vec3("center_m", r.center_m);
+    check_above_floor(t, "center_m", r.center_m, z_min_m);
     r.amplitude_m = t.number("amplitude_m", r.amplitude_m, NumberCheck::kNonNegative);
     r.period_s = t.number("period_s", r.period_s, NumberCheck::kPositive);
   } else {
@@ -231,6 +247,25 @@ void read_control(TableReader t, control::CascadeParams& c) {
   t.finish();
 }
 
+void read_montecarlo(TableReader t, MonteCarloSettings& m) {
+  const std::string dist = t.string("distribution", "uniform", {"uniform", "gaussian"});
+  m.distribution =
+      dist == "gaussian" ? DispersionDistribution::kGaussian : DispersionDistribution::kUniform;
+  m.mass_rel = t.number("mass_rel", m.mass_rel, NumberCheck::kNonNegative);
+  m.inertia_rel = t.number("inertia_rel", m.inertia_rel, NumberCheck::kNonNegative);
+  m.wind_force_min_N = t.number("wind_force_min_n", m.wind_force_min_N, NumberCheck::kNonNegative);
+  m.wind_force_max_N = t.number("wind_force_max_n", m.wind_force_max_N, NumberCheck::kNonNegative);
+  m.position_m = t.number("position_m", m.position_m, NumberCheck::kNonNegative);
+  m.velocity_mps = t.number("velocity_mps", m.velocity_mps, NumberCheck::kNonNegative);
+  m.sensor_noise_scale =
+      t.number("sensor_noise_scale", m.sensor_noise_scale, NumberCheck::kNonNegative);
+  m.success_final_error_m =
+      t.number("success_final_error_m", m.success_final_error_m, NumberCheck::kPositive);
+  m.success_min_altitude_m = t.number("success_min_altitude_m", m.success_min_altitude_m);
+  t.finish();
+  m.validate();
+}
+
 }  // namespace
 
 flight::FlightConfig parse_scenario(std::string_view toml_text, const std::string& source_name,
@@ -271,10 +306,15 @@ flight::FlightConfig parse_scenario(std::string_view toml_text, const std::strin
   }
 
   read_guidance(root.table("guidance"), c.guidance);
-  read_reference(root.table("reference"), c.guidance.reference, base_dir);
+  read_reference(root.table("reference"), c.guidance.reference, base_dir,
+                 c.guidance.bounds.position_min_m.z());
   read_disturbances(root.table("disturbances"), c.disturbances);
 
   read_control(root.table("control"), c.control);
+  {  // Checked here too, so that a bad [montecarlo] fails `run` as well.
+    MonteCarloSettings unused;
+    read_montecarlo(root.table("montecarlo"), unused);
+  }
 
   root.finish();
   c.validate();
@@ -288,6 +328,22 @@ flight::FlightConfig load_scenario(const std::string& path) {
   buffer << in.rdbuf();
   const auto dir = std::filesystem::path(path).parent_path();
   return parse_scenario(buffer.str(), path, dir.empty() ? "." : dir.string());
+}
+
+MonteCarloSettings parse_montecarlo_settings(std::string_view toml_text,
+                                             const std::string& source_name) {
+  TomlDocument doc = TomlDocument::from_string(toml_text, source_name);
+  MonteCarloSettings m;
+  read_montecarlo(doc.root().table("montecarlo"), m);
+  return m;
+}
+
+MonteCarloSettings load_montecarlo_settings(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, "cannot open the scenario file");
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  return parse_montecarlo_settings(buffer.str(), path);
 }
 
 }  // namespace quadgnc::app

@@ -135,6 +135,7 @@ void MpcGuidance::fall_back(const GuidanceInput& in, GuidanceStep& step) {
   if (plan_index_ + 1 < static_cast<int>(plan_a_.size())) {
     ++plan_index_;  // the previous plan, shifted by one sample
     a_k_ = plan_a_[static_cast<std::size_t>(plan_index_)];
+    step.fallback_action = "shifted_plan";
     return;
   }
   // Brake to hover within the guidance's own envelope.
@@ -143,6 +144,7 @@ void MpcGuidance::fall_back(const GuidanceInput& in, GuidanceStep& step) {
                       (wanted - in.a_prev_local).cwiseMax(-f_.da_max_mps2).cwiseMin(f_.da_max_mps2);
   a = a.cwiseMax(f_.a_min_mps2).cwiseMin(f_.a_max_mps2);
   a_k_ = a;
+  step.fallback_action = "brake_to_hover";
   plan_a_.clear();
   plan_index_ = 0;
   braking_ = true;
@@ -197,6 +199,9 @@ GuidanceStep MpcGuidance::update(const GuidanceInput& in) {
     keep_plan();
     a_k_ = plan_a_.front();
   } else {
+    step.fallback_reason = step.infeasible ? std::string_view("infeasible")
+                           : step.solved   ? step.solver_status
+                                           : std::string_view("no_stage_left");
     fall_back(in, step);
   }
   step.a_cmd_local = a_k_;

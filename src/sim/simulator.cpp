@@ -23,6 +23,17 @@ namespace {
 const model::VehicleParams& validated(const model::VehicleParams& p, const SimulatorOptions& o) {
   p.validate();
   o.validate();
+  // Explicit RK4 on df/dt = -f / tau_m is stable only for dt / tau_m < 2.78;
+  // a faster motor (found by the property test) diverges to NaN within a few
+  // steps. Instantaneous rotors (tau_m = 0) are exact.
+  const double dt = 1.0 / o.rate_hz;
+  if (p.motor_time_constant_s > 0.0 && p.motor_time_constant_s < 0.5 * dt) {
+    throw InputError("vehicle.motor_time_constant_s",
+                     "must be 0 (instantaneous) or at least half the physics step (" +
+                         std::to_string(0.5 * dt) + " s at " + std::to_string(o.rate_hz) +
+                         " Hz): RK4 is unstable for faster motors (got " +
+                         std::to_string(p.motor_time_constant_s) + ")");
+  }
   return p;
 }
 }  // namespace

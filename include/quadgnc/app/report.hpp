@@ -26,6 +26,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "quadgnc/app/montecarlo.hpp"
 #include "quadgnc/flight/flight.hpp"
 #include "quadgnc/flight/flight_config.hpp"
 
@@ -47,5 +48,15 @@ namespace quadgnc::app {
 void write_report(const std::string& path, const flight::FlightConfig& config,
                   const flight::FlightResult& result,
                   const std::string& plotly_js_path = default_plotly_js_path());
+
+/// The Monte-Carlo campaign report (report.html of `quadgnc montecarlo`): the
+/// campaign summary as a table, histograms of final error, peak tilt, peak
+/// rotor force, max solve time, true mass and wind, and scatter plots of the
+/// outcome against the dispersions (success green, failure red). Its status
+/// line reads `runs=N errors=0 plots=12`.
+[[nodiscard]] nlohmann::json campaign_report_data(const nlohmann::json& summary,
+                                                  const CampaignResult& result);
+void write_campaign_report(const std::string& path, const nlohmann::json& data,
+                           const std::string& plotly_js_path = default_plotly_js_path());
 
 }  // namespace quadgnc::app

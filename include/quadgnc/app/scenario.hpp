@@ -8,6 +8,7 @@
 #include <string>
 #include <string_view>
 
+#include "quadgnc/app/montecarlo.hpp"
 #include "quadgnc/flight/flight_config.hpp"
 
 namespace quadgnc::app {
@@ -21,5 +22,11 @@ namespace quadgnc::app {
 [[nodiscard]] flight::FlightConfig parse_scenario(std::string_view toml_text,
                                                   const std::string& source_name,
                                                   const std::string& base_dir = ".");
+
+/// The [montecarlo] table of a scenario (defaults when absent; strict keys,
+/// errors name "montecarlo.<key>"). Keys and meaning: app/montecarlo.hpp.
+[[nodiscard]] MonteCarloSettings load_montecarlo_settings(const std::string& path);
+[[nodiscard]] MonteCarloSettings parse_montecarlo_settings(std::string_view toml_text,
+                                                           const std::string& source_name);
 
 }  // namespace quadgnc::app

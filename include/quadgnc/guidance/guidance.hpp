@@ -56,6 +56,11 @@ struct GuidanceStep {
   bool infeasible = false;              ///< a solve this sample reported infeasibility
   bool retried = false;                 ///< solved only after a regularised retry
   std::string_view solver_status = "";  ///< the solver's own status word
+  /// kFallback only: why no plan was flown ("infeasible", a solver status
+  /// word such as "iteration_limit" or "time_limit", or "no_stage_left")
+  /// and what is flown instead ("shifted_plan" or "brake_to_hover").
+  std::string_view fallback_reason = "";
+  std::string_view fallback_action = "";
 };
 
 class Guidance {

@@ -61,7 +61,8 @@ struct SimulatorOptions {
 
 class Simulator {
  public:
-  /// Validates params and options (throws InputError). Starts at rest at the
+  /// Validates params and options (throws InputError; also for a motor time
+  /// constant in (0, dt/2), where RK4 is unstable). Starts at rest at the
   /// origin, level, rotors at f_min, t = 0.
   explicit Simulator(const model::VehicleParams& params, const SimulatorOptions& options = {});
 

@@ -1,0 +1,149 @@
+#pragma once
+// Monte-Carlo campaigns: one scenario flown many times with randomised
+// vehicle, wind and initial state (`quadgnc montecarlo`).
+//
+// Reproducibility. Run i of a campaign with seed S draws its dispersions from
+// std::mt19937_64(run_seed(S, i)), run_seed = splitmix64(S + (i + 1) * golden
+// gamma): a run is reproducible from its own seed alone (printed in runs.csv),
+// independent of the other runs, of the run count and of the thread count.
+// Runs are flown on a pool of `threads` std::threads that take run indices
+// from one shared atomic counter; results are stored by run index, so the
+// output order does not depend on scheduling. flight::fly keeps all its
+// state in locals and the objects it builds (no globals, no mutable statics),
+// so concurrent flights share nothing.
+//
+// Dispersions (scenario table [montecarlo], every key optional; defaults in
+// MonteCarloSettings). `distribution` = "uniform": each quantity is uniform
+// in +-value; "gaussian": value is one standard deviation, truncated at 3
+// sigma (redrawn beyond), so that a dispersion can never flip a sign.
+//   mass_rel      true mass      m (1 + d),       d ~ D(mass_rel)
+//   inertia_rel   true inertia   I_ii (1 + d_i),  d_i ~ D(inertia_rel), per axis
+//   wind          constant horizontal force added to [disturbances]:
+//                 magnitude uniform in [wind_force_min_n, wind_force_max_n],
+//                 direction uniform in [0, 2 pi) (always uniform: a wind has
+//                 no preferred direction)
+//   position_m    initial position offset per axis ~ D(position_m); the z
+//                 offset is folded to >= 0 (|d|) so the start is never below
+//                 the nominal height (the thesis starts on the ground, z = 0)
+//   velocity_mps  initial velocity per axis ~ D(velocity_mps), z folded alike
+//   sensor_noise_scale  multiplies the sensor noise levels once the flight
+//                 has sensors (hook: recorded, no effect yet)
+//
+// Mass and inertia dispersions change the TRUE vehicle only; the controller
+// and the guidance keep the nominal model (the realistic case: the vehicle is
+// never exactly what was identified). See apply_dispersion().
+//
+// Success (stated in summary.json): the flight did not diverge and raised no
+// error, its final position error is below success_final_error_m and its
+// minimum altitude is at least success_min_altitude_m.
+#include <Eigen/Core>
+#include <cstdint>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "quadgnc/flight/flight.hpp"
+#include "quadgnc/flight/flight_config.hpp"
+
+namespace quadgnc::app {
+
+enum class DispersionDistribution { kUniform, kGaussian };
+
+struct MonteCarloSettings {
+  DispersionDistribution distribution = DispersionDistribution::kUniform;
+  double mass_rel = 0.10;     ///< relative, [0, 1) uniform / [0, 1/3) gaussian
+  double inertia_rel = 0.10;  ///< relative per axis, same limits
+  double wind_force_min_N = 0.0;
+  double wind_force_max_N = 0.5;
+  double position_m = 0.2;
+  double velocity_mps = 0.1;
+  double sensor_noise_scale = 1.0;  ///< hook: no sensors yet
+  double success_final_error_m = 0.1;
+  double success_min_altitude_m = 0.0;
+
+  /// InputError naming "montecarlo.<key>" for negative or non-finite values,
+  /// relative dispersions that could make mass or inertia non-positive, and
+  /// wind_force_min_n > wind_force_max_n.
+  void validate() const;
+};
+
+/// The values one run drew.
+struct DispersionDraw {
+  double mass_scale = 1.0;
+  Eigen::Vector3d inertia_scale = Eigen::Vector3d::Ones();
+  Eigen::Vector3d wind_force_local_N = Eigen::Vector3d::Zero();
+  Eigen::Vector3d position_offset_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d velocity_offset_mps = Eigen::Vector3d::Zero();
+  double sensor_noise_scale = 1.0;
+};
+
+struct CampaignOptions {
+  int runs = 100;          ///< >= 1
+  std::uint64_t seed = 1;  ///< campaign seed S
+  int threads = 0;         ///< 0 = std::thread::hardware_concurrency()
+};
+
+struct MonteCarloRun {
+  int run = 0;
+  std::uint64_t seed = 0;
+  DispersionDraw draw;
+  double mass_kg = 0.0;               ///< the true mass flown
+  Eigen::Vector3d inertia_diag_kgm2;  ///< the true principal moments flown
+  flight::FlightSummary summary;      ///< empty when `error` is set
+  std::string error;                  ///< the InputError text if the run could not fly
+  bool success = false;
+};
+
+struct CampaignResult {
+  std::vector<MonteCarloRun> runs;  ///< by run index
+  int threads = 1;
+  double wall_time_s = 0.0;
+};
+
+/// Per-run seed: splitmix64 of S + (run + 1) * 0x9e3779b97f4a7c15.
+[[nodiscard]] std::uint64_t run_seed(std::uint64_t campaign_seed, int run) noexcept;
+
+/// Draws the dispersions of one run from std::mt19937_64(seed).
+[[nodiscard]] DispersionDraw draw_dispersion(const MonteCarloSettings& settings,
+                                             std::uint64_t seed);
+
+/// The nominal config with the draw applied (true vehicle, wind, initial state).
+[[nodiscard]] flight::FlightConfig apply_dispersion(const flight::FlightConfig& nominal,
+                                                    const DispersionDraw& draw);
+
+/// The success criterion of the header comment.
+[[nodiscard]] bool run_succeeded(const flight::FlightSummary& summary,
+                                 const MonteCarloSettings& settings);
+
+/// Called after each finished run (from worker threads, serialised).
+using CampaignProgressFn = std::function<void(int done, int total)>;
+
+/// Flies the campaign. Throws InputError("--runs"/"--threads", ...) for bad
+/// options and the settings' own errors.
+[[nodiscard]] CampaignResult run_campaign(const flight::FlightConfig& nominal,
+                                          const MonteCarloSettings& settings,
+                                          const CampaignOptions& options,
+                                          const CampaignProgressFn& progress = {});
+
+/// Column names of runs.csv (units in the names).
+[[nodiscard]] std::vector<std::string> campaign_columns();
+/// Writes runs.csv: one row per run (columns of campaign_columns()).
+void write_runs_csv(const std::string& path, const CampaignResult& result);
+
+/// summary.json: criterion, success rate, p50/p90/p99/max of the run
+/// metrics, wall time, runs per second.
+[[nodiscard]] nlohmann::json campaign_summary_json(const flight::FlightConfig& nominal,
+                                                   const MonteCarloSettings& settings,
+                                                   const CampaignOptions& options,
+                                                   const CampaignResult& result);
+
+/// Creates out_dir and writes runs.csv, summary.json and report.html.
+void write_campaign_outputs(const flight::FlightConfig& nominal, const MonteCarloSettings& settings,
+                            const CampaignOptions& options, const CampaignResult& result,
+                            const std::string& out_dir, const std::string& field = "--out");
+
+/// Linear-interpolated percentile (q in [0, 1]) of the values; 0 if empty.
+[[nodiscard]] double percentile(std::vector<double> values, double q);
+
+}  // namespace quadgnc::app

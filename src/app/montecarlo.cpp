@@ -1,0 +1,340 @@
+#include "quadgnc/app/montecarlo.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <numbers>
+#include <random>
+#include <thread>
+
+#include "quadgnc/app/report.hpp"
+#include "quadgnc/error.hpp"
+
+namespace quadgnc::app {
+namespace {
+
+constexpr int kMaxRuns = 10'000'000;
+constexpr int kMaxThreads = 1024;
+
+std::uint64_t splitmix64(std::uint64_t x) noexcept {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+
+/// One dispersion d ~ D(width): uniform in +-width, or N(0, width^2)
+/// truncated at 3 width by redrawing.
+double draw(std::mt19937_64& rng, DispersionDistribution dist, double width) {
+  if (width == 0.0) return 0.0;
+  if (dist == DispersionDistribution::kUniform) {
+    return std::uniform_real_distribution<double>(-width, width)(rng);
+  }
+  std::normal_distribution<double> normal(0.0, width);
+  for (;;) {
+    const double d = normal(rng);
+    if (std::abs(d) <= 3.0 * width) return d;
+  }
+}
+
+void check_non_negative(double v, const char* key) {
+  if (!std::isfinite(v) || v < 0.0) {
+    throw InputError(std::string("montecarlo.") + key,
+                     fmt::format("must be finite and non-negative, got {}", v));
+  }
+}
+
+const char* to_string(DispersionDistribution d) {
+  return d == DispersionDistribution::kUniform ? "uniform" : "gaussian";
+}
+
+}  // namespace
+
+void MonteCarloSettings::validate() const {
+  check_non_negative(mass_rel, "mass_rel");
+  check_non_negative(inertia_rel, "inertia_rel");
+  check_non_negative(wind_force_min_N, "wind_force_min_n");
+  check_non_negative(wind_force_max_N, "wind_force_max_n");
+  check_non_negative(position_m, "position_m");
+  check_non_negative(velocity_mps, "velocity_mps");
+  check_non_negative(sensor_noise_scale, "sensor_noise_scale");
+  check_non_negative(success_final_error_m, "success_final_error_m");
+  if (!std::isfinite(success_min_altitude_m)) {
+    throw InputError("montecarlo.success_min_altitude_m", "must be finite");
+  }
+  // The largest relative change must leave mass and inertia positive.
+  const double reach = distribution == DispersionDistribution::kUniform ? 1.0 : 3.0;
+  for (auto [v, key] : {std::pair{mass_rel, "mass_rel"}, std::pair{inertia_rel, "inertia_rel"}}) {
+    if (v * reach >= 1.0) {
+      throw InputError(std::string("montecarlo.") + key,
+                       fmt::format("must be below {} for a {} dispersion (the {} must stay "
+                                   "positive), got {}",
+                                   1.0 / reach, to_string(distribution),
+                                   std::string(key) == "mass_rel" ? "mass" : "inertia", v));
+    }
+  }
+  if (wind_force_min_N > wind_force_max_N) {
+    throw InputError("montecarlo.wind_force_min_n", "must not exceed wind_force_max_n");
+  }
+}
+
+std::uint64_t run_seed(std::uint64_t campaign_seed, int run) noexcept {
+  return splitmix64(campaign_seed +
+                    (static_cast<std::uint64_t>(run) + 1ULL) * 0x9e3779b97f4a7c15ULL);
+}
+
+DispersionDraw draw_dispersion(const MonteCarloSettings& s, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  DispersionDraw d;
+  // Fixed draw order: the meaning of a seed must not change silently.
+  d.mass_scale = 1.0 + draw(rng, s.distribution, s.mass_rel);
+  for (int i = 0; i < 3; ++i) d.inertia_scale[i] = 1.0 + draw(rng, s.distribution, s.inertia_rel);
+  const double magnitude =
+      std::uniform_real_distribution<double>(s.wind_force_min_N, s.wind_force_max_N)(rng);
+  const double heading = std::uniform_real_distribution<double>(0.0, 2.0 * std::numbers::pi)(rng);
+  d.wind_force_local_N = {magnitude * std::cos(heading), magnitude * std::sin(heading), 0.0};
+  for (int i = 0; i < 3; ++i) d.position_offset_m[i] = draw(rng, s.distribution, s.position_m);
+  for (int i = 0; i < 3; ++i) {
+    d.velocity_offset_mps[i] = draw(rng, s.distribution, s.velocity_mps);
+  }
+  d.position_offset_m.z() = std::abs(d.position_offset_m.z());
+  d.velocity_offset_mps.z() = std::abs(d.velocity_offset_mps.z());
+  d.sensor_noise_scale = s.sensor_noise_scale;
+  return d;
+}
+
+flight::FlightConfig apply_dispersion(const flight::FlightConfig& nominal,
+                                      const DispersionDraw& d) {
+  flight::FlightConfig c = nominal;
+  // TODO(emc merge): perturb the true vehicle only.
+  c.vehicle.mass_kg *= d.mass_scale;
+  for (int i = 0; i < 3; ++i) c.vehicle.inertia_kgm2(i, i) *= d.inertia_scale[i];
+  c.disturbances.constant_force_local_N += d.wind_force_local_N;
+  c.initial.position_m += d.position_offset_m;
+  c.initial.velocity_mps += d.velocity_offset_mps;
+  return c;
+}
+
+bool run_succeeded(const flight::FlightSummary& s, const MonteCarloSettings& settings) {
+  return s.status != "diverged" && std::isfinite(s.final_position_error_m) &&
+         s.final_position_error_m < settings.success_final_error_m &&
+         s.min_altitude_m >= settings.success_min_altitude_m;
+}
+
+CampaignResult run_campaign(const flight::FlightConfig& nominal, const MonteCarloSettings& settings,
+                            const CampaignOptions& options, const CampaignProgressFn& progress) {
+  settings.validate();
+  if (options.runs < 1 || options.runs > kMaxRuns) {
+    throw InputError("--runs", fmt::format("must be in [1, {}], got {}", kMaxRuns, options.runs));
+  }
+  if (options.threads < 0 || options.threads > kMaxThreads) {
+    throw InputError("--threads", fmt::format("must be in [0, {}] (0 = all cores), got {}",
+                                              kMaxThreads, options.threads));
+  }
+  nominal.validate();
+  int threads = options.threads;
+  if (threads == 0) threads = static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
+  threads = std::min(threads, options.runs);
+
+  CampaignResult result;
+  result.threads = threads;
+  result.runs.resize(static_cast<std::size_t>(options.runs));
+  std::atomic<int> next{0};
+  std::atomic<int> done{0};
+  std::mutex progress_mutex;
+
+  auto fly_one = [&](int i) {
+    MonteCarloRun& r = result.runs[static_cast<std::size_t>(i)];
+    r.run = i;
+    r.seed = run_seed(options.seed, i);
+    r.draw = draw_dispersion(settings, r.seed);
+    try {
+      const flight::FlightConfig c = apply_dispersion(nominal, r.draw);
+      r.mass_kg = c.vehicle.mass_kg;
+      r.inertia_diag_kgm2 = c.vehicle.inertia_kgm2.diagonal();
+      r.summary = flight::fly(c).summary;
+      r.success = run_succeeded(r.summary, settings);
+    } catch (const std::exception& e) {
+      r.error = e.what();
+      r.summary.status = "error";
+      r.success = false;
+    }
+  };
+  auto worker = [&] {
+    for (int i = next.fetch_add(1); i < options.runs; i = next.fetch_add(1)) {
+      fly_one(i);
+      const int n = done.fetch_add(1) + 1;
+      if (progress) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        progress(n, options.runs);
+      }
+    }
+  };
+
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<std::thread> pool;
+  pool.reserve(static_cast<std::size_t>(threads - 1));
+  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  result.wall_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+std::vector<std::string> campaign_columns() {
+  return {"run",
+          "seed",
+          "mass_kg",
+          "ixx_kgm2",
+          "iyy_kgm2",
+          "izz_kgm2",
+          "wind_x_n",
+          "wind_y_n",
+          "wind_n",
+          "dp0_x_m",
+          "dp0_y_m",
+          "dp0_z_m",
+          "dv0_x_mps",
+          "dv0_y_mps",
+          "dv0_z_mps",
+          "status",
+          "final_error_m",
+          "max_tilt_deg",
+          "max_rotor_force_n",
+          "min_altitude_m",
+          "solve_median_us",
+          "solve_max_us",
+          "fallbacks",
+          "infeasible_solves",
+          "saturation_time_s",
+          "success"};
+}
+
+void write_runs_csv(const std::string& path, const CampaignResult& result) {
+  std::ofstream out(path);
+  if (!out) throw InputError("--out", "cannot write '" + path + "'");
+  const auto cols = campaign_columns();
+  for (std::size_t i = 0; i < cols.size(); ++i) out << (i ? "," : "") << cols[i];
+  out << "\n";
+  std::string line;
+  for (const auto& r : result.runs) {
+    const auto& s = r.summary;
+    const auto& d = r.draw;
+    line = fmt::format("{},{}", r.run, r.seed);
+    auto num = [&](double v) { line += fmt::format(",{:.9g}", v); };
+    num(r.mass_kg);
+    for (int i = 0; i < 3; ++i) num(r.inertia_diag_kgm2[i]);
+    num(d.wind_force_local_N.x());
+    num(d.wind_force_local_N.y());
+    num(d.wind_force_local_N.norm());
+    for (int i = 0; i < 3; ++i) num(d.position_offset_m[i]);
+    for (int i = 0; i < 3; ++i) num(d.velocity_offset_mps[i]);
+    line += "," + s.status;
+    num(s.final_position_error_m);
+    num(s.max_tilt_deg);
+    num(s.max_rotor_force_N);
+    num(s.min_altitude_m);
+    num(s.solve_time.median_us);
+    num(s.solve_time.max_us);
+    line += fmt::format(",{},{}", s.fallbacks, s.infeasible_solves);
+    num(s.saturation_time_s);
+    line += r.success ? ",1" : ",0";
+    out << line << "\n";
+  }
+  if (!out) throw InputError("--out", "failed while writing '" + path + "'");
+}
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(pos));
+  const auto hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+nlohmann::json campaign_summary_json(const flight::FlightConfig& nominal,
+                                     const MonteCarloSettings& settings,
+                                     const CampaignOptions& options, const CampaignResult& result) {
+  using nlohmann::json;
+  const auto& runs = result.runs;
+  int successes = 0, errors = 0, diverged = 0, with_fallback = 0;
+  std::vector<double> final_err, tilt, rotor, solve_med, solve_max, sat;
+  for (const auto& r : runs) {
+    successes += r.success ? 1 : 0;
+    if (!r.error.empty()) {
+      ++errors;
+      continue;
+    }
+    diverged += r.summary.status == "diverged" ? 1 : 0;
+    with_fallback += r.summary.fallbacks > 0 ? 1 : 0;
+    final_err.push_back(r.summary.final_position_error_m);
+    tilt.push_back(r.summary.max_tilt_deg);
+    rotor.push_back(r.summary.max_rotor_force_N);
+    solve_med.push_back(r.summary.solve_time.median_us);
+    solve_max.push_back(r.summary.solve_time.max_us);
+    sat.push_back(r.summary.saturation_time_s);
+  }
+  auto stats = [](const std::vector<double>& v) {
+    return json{{"p50", percentile(v, 0.5)},
+                {"p90", percentile(v, 0.9)},
+                {"p99", percentile(v, 0.99)},
+                {"max", v.empty() ? 0.0 : *std::max_element(v.begin(), v.end())}};
+  };
+  const int n = static_cast<int>(runs.size());
+  json j;
+  j["scenario"] = nominal.name;
+  j["method"] = flight::to_string(nominal.guidance.method);
+  j["runs"] = n;
+  j["seed"] = options.seed;
+  j["threads"] = result.threads;
+  j["dispersions"] = {{"distribution", to_string(settings.distribution)},
+                      {"mass_rel", settings.mass_rel},
+                      {"inertia_rel", settings.inertia_rel},
+                      {"wind_force_min_n", settings.wind_force_min_N},
+                      {"wind_force_max_n", settings.wind_force_max_N},
+                      {"position_m", settings.position_m},
+                      {"velocity_mps", settings.velocity_mps},
+                      {"sensor_noise_scale", settings.sensor_noise_scale}};
+  j["success_criterion"] =
+      fmt::format("no error, not diverged, final position error < {} m, min altitude >= {} m",
+                  settings.success_final_error_m, settings.success_min_altitude_m);
+  j["successes"] = successes;
+  j["success_rate"] = n > 0 ? static_cast<double>(successes) / n : 0.0;
+  j["errors"] = errors;
+  j["diverged"] = diverged;
+  j["runs_with_fallback"] = with_fallback;
+  j["final_error_m"] = stats(final_err);
+  j["max_tilt_deg"] = stats(tilt);
+  j["max_rotor_force_n"] = stats(rotor);
+  j["solve_median_us"] = stats(solve_med);
+  j["solve_max_us"] = stats(solve_max);
+  j["saturation_time_s"] = stats(sat);
+  j["wall_time_s"] = result.wall_time_s;
+  j["runs_per_s"] = result.wall_time_s > 0.0 ? n / result.wall_time_s : 0.0;
+  return j;
+}
+
+void write_campaign_outputs(const flight::FlightConfig& nominal, const MonteCarloSettings& settings,
+                            const CampaignOptions& options, const CampaignResult& result,
+                            const std::string& out_dir, const std::string& field) {
+  std::error_code ec;
+  std::filesystem::create_directories(out_dir, ec);
+  if (ec) throw InputError(field, "cannot create '" + out_dir + "': " + ec.message());
+  write_runs_csv(out_dir + "/runs.csv", result);
+  const nlohmann::json summary = campaign_summary_json(nominal, settings, options, result);
+  std::ofstream js(out_dir + "/summary.json");
+  if (!js) throw InputError(field, "cannot write '" + out_dir + "/summary.json'");
+  js << summary.dump(2) << "\n";
+  write_campaign_report(out_dir + "/report.html", campaign_report_data(summary, result));
+}
+
+}  // namespace quadgnc::app
