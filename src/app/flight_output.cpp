@@ -29,7 +29,8 @@ std::vector<std::string> log_columns(int rotor_count) {
     c.emplace_back(s);
   }
   for (int i = 1; i <= rotor_count; ++i) c.push_back(fmt::format("f{}_n", i));
-  for (const char* s : {"solve_time_us", "iterations", "horizon", "status", "saturated"}) {
+  for (const char* s :
+       {"solve_time_us", "iterations", "horizon", "status", "saturated", "fallback"}) {
     c.emplace_back(s);
   }
   return c;
@@ -69,8 +70,11 @@ void write_log_csv(const std::string& path, const flight::FlightResult& result, 
     for (int i = 0; i < rotor_count; ++i)
       num(i < r.rotor_force_N.size() ? r.rotor_force_N[i] : 0.0);
     num(r.solve_time_us);
-    line += fmt::format(",{},{},{},{}", r.iterations, r.horizon, guidance::to_string(r.status),
+    line += fmt::format(",{},{},{},{},", r.iterations, r.horizon, guidance::to_string(r.status),
                         r.saturated ? 1 : 0);
+    if (!r.fallback_reason.empty()) {
+      line += fmt::format("{}/{}", r.fallback_reason, r.fallback_action);
+    }
     out << line << "\n";
   }
   if (!out) throw InputError("--out", "failed while writing '" + path + "'");

@@ -177,6 +177,8 @@ FlightResult fly(const FlightConfig& config, const ProgressFn& progress) {
     rec.status = step.status;
     rec.solved = step.solved;
     rec.infeasible = step.infeasible;
+    rec.fallback_reason = step.fallback_reason;
+    rec.fallback_action = step.fallback_action;
     if (step.solved) solve_times.push_back(step.solve_time_us);
     if (step.infeasible) ++S.infeasible_solves;
     if (step.retried) ++S.solver_retries;

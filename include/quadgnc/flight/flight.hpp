@@ -13,6 +13,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "quadgnc/flight/flight_config.hpp"
@@ -46,6 +47,8 @@ struct SampleRecord {
   bool solved = false;
   bool infeasible = false;
   bool saturated = false;  ///< the allocation saturated during this sample
+  /// kFallback: why and what instead (guidance::GuidanceStep), else "".
+  std::string_view fallback_reason, fallback_action;
 };
 
 struct SolveTimeStats {

@@ -13,7 +13,10 @@
 // fails (iteration/time limit, numerical failure), no solver output is ever
 // flown: the guidance falls back to the previous plan shifted by one sample
 // while one remains, else it brakes to hover (see below), and the status
-// says so. It recovers as soon as a solve succeeds again.
+// says so, with the reason (GuidanceStep::fallback_reason: "infeasible",
+// the solver's "iteration_limit", "time_limit", "numerical_failure", ...)
+// and the action ("shifted_plan" | "brake_to_hover"; log.csv column
+// `fallback`). It recovers as soon as a solve succeeds again.
 //
 // Tracking. A fixed horizon N slides over the reference: pref_k, vref_k =
 // reference(t + k Ts), aref_k = 0 (formulation page) unless
