@@ -95,7 +95,7 @@ DispersionDraw draw_dispersion(const MonteCarloSettings& s, std::uint64_t seed) 
   DispersionDraw d;
   // Fixed draw order: the meaning of a seed must not change silently.
   d.mass_scale = 1.0 + draw(rng, s.distribution, s.mass_rel);
-  for (int i = 0; i < 3; ++i) d.inertia_scale[i] = 1.0 + draw(rng, s.distribution, s.inertia_rel);
+  d.inertia_scale = 1.0 + draw(rng, s.distribution, s.inertia_rel);
   const double magnitude =
       std::uniform_real_distribution<double>(s.wind_force_min_N, s.wind_force_max_N)(rng);
   const double heading = std::uniform_real_distribution<double>(0.0, 2.0 * std::numbers::pi)(rng);
@@ -113,9 +113,9 @@ DispersionDraw draw_dispersion(const MonteCarloSettings& s, std::uint64_t seed) 
 flight::FlightConfig apply_dispersion(const flight::FlightConfig& nominal,
                                       const DispersionDraw& d) {
   flight::FlightConfig c = nominal;
-  // TODO(emc merge): perturb the true vehicle only.
-  c.vehicle.mass_kg *= d.mass_scale;
-  for (int i = 0; i < 3; ++i) c.vehicle.inertia_kgm2(i, i) *= d.inertia_scale[i];
+  // The true vehicle only: guidance and controller keep c.vehicle.
+  c.model_errors.mass_error = (1.0 + c.model_errors.mass_error) * d.mass_scale - 1.0;
+  c.model_errors.inertia_error = (1.0 + c.model_errors.inertia_error) * d.inertia_scale - 1.0;
   c.disturbances.constant_force_local_N += d.wind_force_local_N;
   c.initial.position_m += d.position_offset_m;
   c.initial.velocity_mps += d.velocity_offset_mps;
@@ -157,8 +157,9 @@ CampaignResult run_campaign(const flight::FlightConfig& nominal, const MonteCarl
     r.draw = draw_dispersion(settings, r.seed);
     try {
       const flight::FlightConfig c = apply_dispersion(nominal, r.draw);
-      r.mass_kg = c.vehicle.mass_kg;
-      r.inertia_diag_kgm2 = c.vehicle.inertia_kgm2.diagonal();
+      const model::VehicleParams flown = c.true_vehicle();
+      r.mass_kg = flown.mass_kg;
+      r.inertia_diag_kgm2 = flown.inertia_kgm2.diagonal();
       r.summary = flight::fly(c).summary;
       r.success = run_succeeded(r.summary, settings);
     } catch (const std::exception& e) {

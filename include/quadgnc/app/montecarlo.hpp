@@ -17,7 +17,11 @@
 // in +-value; "gaussian": value is one standard deviation, truncated at 3
 // sigma (redrawn beyond), so that a dispersion can never flip a sign.
 //   mass_rel      true mass      m (1 + d),       d ~ D(mass_rel)
-//   inertia_rel   true inertia   I_ii (1 + d_i),  d_i ~ D(inertia_rel), per axis
+//   inertia_rel   true inertia   I (1 + d),       d ~ D(inertia_rel): one scale
+//                 for the whole tensor (flight::ModelErrors::inertia_error):
+//                 independent per-axis scales can break the triangle
+//                 inequality I1 + I2 >= I3 of a real body (Borea's moments
+//                 are close to it: 17.2 + 18.5 vs 26.75 g m^2)
 //   wind          constant horizontal force added to [disturbances]:
 //                 magnitude uniform in [wind_force_min_n, wind_force_max_n],
 //                 direction uniform in [0, 2 pi) (always uniform: a wind has
@@ -29,9 +33,11 @@
 //   sensor_noise_scale  multiplies the sensor noise levels once the flight
 //                 has sensors (hook: recorded, no effect yet)
 //
-// Mass and inertia dispersions change the TRUE vehicle only; the controller
-// and the guidance keep the nominal model (the realistic case: the vehicle is
-// never exactly what was identified). See apply_dispersion().
+// Mass and inertia dispersions change the TRUE vehicle only
+// (flight::FlightConfig::model_errors, composed with any the scenario
+// already has: (1 + e)(1 + d) - 1); the controller and the guidance keep the
+// nominal model (the realistic case: the vehicle is never exactly what was
+// identified). See apply_dispersion().
 //
 // Success (stated in summary.json): the flight did not diverge and raised no
 // error, its final position error is below success_final_error_m and its
@@ -53,7 +59,7 @@ enum class DispersionDistribution { kUniform, kGaussian };
 struct MonteCarloSettings {
   DispersionDistribution distribution = DispersionDistribution::kUniform;
   double mass_rel = 0.10;     ///< relative, [0, 1) uniform / [0, 1/3) gaussian
-  double inertia_rel = 0.10;  ///< relative per axis, same limits
+  double inertia_rel = 0.10;  ///< relative (one scale for the tensor), same limits
   double wind_force_min_N = 0.0;
   double wind_force_max_N = 0.5;
   double position_m = 0.2;
@@ -71,7 +77,7 @@ struct MonteCarloSettings {
 /// The values one run drew.
 struct DispersionDraw {
   double mass_scale = 1.0;
-  Eigen::Vector3d inertia_scale = Eigen::Vector3d::Ones();
+  double inertia_scale = 1.0;
   Eigen::Vector3d wind_force_local_N = Eigen::Vector3d::Zero();
   Eigen::Vector3d position_offset_m = Eigen::Vector3d::Zero();
   Eigen::Vector3d velocity_offset_mps = Eigen::Vector3d::Zero();

@@ -1,0 +1,147 @@
+// Monte-Carlo campaign library: seeds, draws within their documented
+// dispersions, the true-vehicle-only perturbation, and results independent
+// of the thread count.
+#include "quadgnc/app/montecarlo.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <set>
+
+#include "quadgnc/app/scenario.hpp"
+#include "quadgnc/error.hpp"
+
+namespace quadgnc::app {
+namespace {
+
+TEST(MonteCarlo, RunSeedsAreDistinctAndDependOnlyOnSeedAndIndex) {
+  std::set<std::uint64_t> seen;
+  for (int i = 0; i < 1000; ++i) seen.insert(run_seed(42, i));
+  EXPECT_EQ(seen.size(), 1000u);
+  EXPECT_EQ(run_seed(42, 7), run_seed(42, 7));
+  EXPECT_NE(run_seed(42, 7), run_seed(43, 7));
+}
+
+TEST(MonteCarlo, UniformDrawsStayWithinTheirHalfWidthsAndSpreadOverThem) {
+  MonteCarloSettings s;  // defaults: 10 %, 10 %, 0..0.5 N, 0.2 m, 0.1 m/s
+  double m_lo = 2, m_hi = 0, w_hi = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const DispersionDraw d = draw_dispersion(s, run_seed(1, i));
+    m_lo = std::min(m_lo, d.mass_scale);
+    m_hi = std::max(m_hi, d.mass_scale);
+    ASSERT_LE(std::abs(d.inertia_scale - 1.0), 0.1);
+    const double w = d.wind_force_local_N.norm();
+    w_hi = std::max(w_hi, w);
+    ASSERT_LE(w, 0.5 + 1e-12);
+    ASSERT_EQ(d.wind_force_local_N.z(), 0.0);  // horizontal
+    ASSERT_LE(d.position_offset_m.cwiseAbs().maxCoeff(), 0.2);
+    ASSERT_GE(d.position_offset_m.z(), 0.0);  // folded: never below the nominal start
+    ASSERT_LE(d.velocity_offset_mps.cwiseAbs().maxCoeff(), 0.1);
+    ASSERT_GE(d.velocity_offset_mps.z(), 0.0);
+  }
+  EXPECT_GE(m_lo, 0.9);
+  EXPECT_LE(m_hi, 1.1);
+  EXPECT_LT(m_lo, 0.91);  // the draws cover the interval
+  EXPECT_GT(m_hi, 1.09);
+  EXPECT_GT(w_hi, 0.49);
+}
+
+TEST(MonteCarlo, GaussianDrawsAreTruncatedAtThreeSigmaWithTheRightSpread) {
+  MonteCarloSettings s;
+  s.distribution = DispersionDistribution::kGaussian;
+  s.mass_rel = 0.05;
+  double sum = 0, sq = 0;
+  const int n = 20000;
+  for (int i = 0; i < n; ++i) {
+    const double d = draw_dispersion(s, run_seed(3, i)).mass_scale - 1.0;
+    ASSERT_LE(std::abs(d), 0.15);
+    sum += d;
+    sq += d * d;
+  }
+  const double mean = sum / n, sd = std::sqrt(sq / n - mean * mean);
+  EXPECT_NEAR(mean, 0.0, 0.002);
+  // Truncation at 3 sigma shrinks the standard deviation by 1.3 %.
+  EXPECT_NEAR(sd, 0.05 * 0.9866, 0.0015);
+}
+
+TEST(MonteCarlo, DispersionPerturbsOnlyTheTrueVehicleAndComposesWithModelErrors) {
+  flight::FlightConfig nominal;
+  nominal.model_errors.mass_error = 0.2;
+  DispersionDraw d;
+  d.mass_scale = 1.05;
+  d.inertia_scale = 0.9;
+  d.wind_force_local_N = {0.3, -0.1, 0};
+  d.position_offset_m = {0.1, 0, 0.05};
+  const flight::FlightConfig c = apply_dispersion(nominal, d);
+  EXPECT_EQ(c.vehicle.mass_kg, nominal.vehicle.mass_kg);  // the controller's model
+  EXPECT_EQ(c.vehicle.inertia_kgm2, nominal.vehicle.inertia_kgm2);
+  EXPECT_NEAR(c.true_vehicle().mass_kg, nominal.vehicle.mass_kg * 1.2 * 1.05, 1e-12);
+  EXPECT_NEAR(c.true_vehicle().inertia_kgm2(2, 2), nominal.vehicle.inertia_kgm2(2, 2) * 0.9, 1e-15);
+  EXPECT_EQ(c.disturbances.constant_force_local_N, d.wind_force_local_N);
+  EXPECT_EQ(c.initial.position_m, d.position_offset_m);
+}
+
+TEST(MonteCarlo, CampaignIsIndependentOfTheThreadCount) {
+  const flight::FlightConfig nominal = parse_scenario(R"(
+name = "hop"
+[simulation]
+duration_s = 3.0
+[target]
+position_m = [1, 0, 1]
+departure_time_s = 0.2
+arrival_time_s = 2.2
+[guidance]
+method = "tbvp"
+preset = "tilt"
+[guidance.bounds]
+accel_min_mps2 = -4
+accel_max_mps2 = 4
+accel_step_max_mps2 = 1
+)",
+                                                      "hop.toml");
+  MonteCarloSettings s;
+  s.success_final_error_m = 0.3;
+  CampaignOptions o;
+  o.runs = 5;
+  o.seed = 11;
+  o.threads = 1;
+  const CampaignResult one = run_campaign(nominal, s, o);
+  o.threads = 3;
+  const CampaignResult three = run_campaign(nominal, s, o);
+  ASSERT_EQ(one.runs.size(), 5u);
+  ASSERT_EQ(three.runs.size(), 5u);
+  EXPECT_EQ(three.threads, 3);
+  for (std::size_t i = 0; i < 5; ++i) {
+    EXPECT_EQ(one.runs[i].seed, three.runs[i].seed);
+    EXPECT_EQ(one.runs[i].mass_kg, three.runs[i].mass_kg);
+    EXPECT_EQ(one.runs[i].summary.final_position_error_m,
+              three.runs[i].summary.final_position_error_m);  // bit-identical flights
+    EXPECT_EQ(one.runs[i].summary.max_tilt_deg, three.runs[i].summary.max_tilt_deg);
+    EXPECT_EQ(one.runs[i].success, run_succeeded(one.runs[i].summary, s));
+  }
+}
+
+TEST(MonteCarlo, BadOptionsAreNamed) {
+  flight::FlightConfig c;
+  c.target.given = true;
+  c.target.position_m = {1, 1, 1};
+  CampaignOptions o;
+  o.runs = 0;
+  try {
+    (void)run_campaign(c, {}, o);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "--runs");
+  }
+  o.runs = 1;
+  o.threads = -2;
+  try {
+    (void)run_campaign(c, {}, o);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "--threads");
+  }
+}
+
+}  // namespace
+}  // namespace quadgnc::app
