@@ -92,6 +92,21 @@ a=$(sed -n 2p "$tmp/t1/runs.csv" | cut -d, -f3)
 b=$(sed -n 2p "$tmp/s8/runs.csv" | cut -d, -f3)
 [ "$a" != "$b" ] || { echo "seed 8 drew the same mass as seed 7"; fail=1; }
 
+# The campaign report renders offline in headless Chromium without script
+# errors, with one point per run and all 12 figures drawn.
+browser="$(command -v chromium || command -v chromium-browser || true)"
+if [ -n "$browser" ]; then
+  timeout 60 "$browser" --headless --no-sandbox --disable-gpu --disable-background-networking \
+    --disable-component-update --disable-sync --no-first-run --user-data-dir="$tmp/profile" \
+    --host-resolver-rules='MAP * ~NOTFOUND' --enable-logging=stderr --v=0 \
+    --virtual-time-budget=5000 --dump-dom "file://$tmp/t1/report.html" > "$tmp/dom.html" \
+    2> "$tmp/console.txt" || { echo "chromium failed"; fail=1; }
+  check="$(grep -o '<pre id="check">[^<]*' "$tmp/dom.html" | sed 's/.*>//' || true)"
+  [ "$check" = "runs=6 errors=0 plots=12" ] || { echo "report check: '$check'"; fail=1; }
+elif [ "${CI:-}" = "true" ]; then
+  echo "chromium is not installed"; fail=1
+fi
+
 expect_error() {  # name, expected fragment, args...
   local name="$1" fragment="$2"
   shift 2
