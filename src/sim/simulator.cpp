@@ -55,6 +55,7 @@ Simulator::Simulator(const model::VehicleParams& params, const SimulatorOptions&
   tmp_.resize(np);
   input_.f_cmd.resize(n);
   f_.resize(n);
+  efficiency_ = model::RotorVector::Ones(n);
   reset(RigidBodyState{});
 }
 
@@ -177,9 +178,22 @@ void Simulator::integrate(const Input& u) {
   t_ = t0_ + static_cast<double>(steps_) * dt_;
 }
 
+void Simulator::set_rotor_efficiency(int rotor, double eta) {
+  if (rotor < 0 || rotor >= params_.rotor_count) {
+    throw InputError("faults.rotor", "must be in [0, " + std::to_string(params_.rotor_count - 1) +
+                                         "], got " + std::to_string(rotor));
+  }
+  if (!std::isfinite(eta) || eta < 0.0 || eta > 1.0) {
+    throw InputError("faults.efficiency", "must be in [0, 1], got " + std::to_string(eta));
+  }
+  efficiency_[rotor] = eta;
+}
+
 void Simulator::step(const model::RotorVector& f_cmd_N) {
   input_.rotors = true;
-  input_.f_cmd = f_cmd_N.cwiseMax(params_.rotor_force_min_N).cwiseMin(params_.rotor_force_max_N);
+  input_.f_cmd = f_cmd_N.cwiseMax(params_.rotor_force_min_N)
+                     .cwiseMin(params_.rotor_force_max_N)
+                     .cwiseProduct(efficiency_);
   if (params_.motor_time_constant_s <= 0.0) f_ = input_.f_cmd;
   integrate(input_);
 }

@@ -75,6 +75,14 @@ class Simulator {
   void set_disturbances(const Disturbances& d) { dist_ = d; }
   [[nodiscard]] const Disturbances& disturbances() const noexcept { return dist_; }
 
+  /// Partial thrust loss of rotor `rotor` (0-based): from the next step its
+  /// force is eta sat(f_cmd) (a damaged propeller or a weak motor; eta = 0:
+  /// rotor out), and rotor_forces_N() reports that actual force. The
+  /// allocator is not told (an unmodelled fault). InputError "faults.rotor"
+  /// / "faults.efficiency" unless 0 <= rotor < n and eta in [0, 1].
+  void set_rotor_efficiency(int rotor, double eta);
+  [[nodiscard]] const model::RotorVector& rotor_efficiency() const noexcept { return efficiency_; }
+
   /// One step dt with rotor force commands (size n, N). Allocation-free.
   void step(const model::RotorVector& f_cmd_N);
   /// One step dt with a body wrench, bypassing the rotors. Allocation-free.
@@ -119,6 +127,7 @@ class Simulator {
   Disturbances dist_;
   RigidBodyState x_;
   model::RotorVector f_;
+  model::RotorVector efficiency_;  ///< per rotor, 1 = healthy
   double t_ = 0.0;
   double t0_ = 0.0;
   long long steps_ = 0;
