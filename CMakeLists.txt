@@ -28,6 +28,18 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(fmt REQUIRED)
 
+# libFuzzer targets (fuzz/, scripts/fuzz.sh): the whole tree is instrumented
+# for coverage and built with ASan + UBSan; clang only.
+option(QUADGNC_FUZZ "Build the libFuzzer targets in fuzz/ (clang)" OFF)
+if(QUADGNC_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "QUADGNC_FUZZ needs clang: -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 include(cmake/QuadgncLayers.cmake)
 
 # Layers of the GNC loop. Each is its own static library and may link only
@@ -54,6 +66,9 @@ add_library(quadgnc INTERFACE)
 target_link_libraries(quadgnc INTERFACE quadgnc_app)
 
 add_subdirectory(apps/quadgnc)
+if(QUADGNC_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 if(QUADGNC_BUILD_TESTS)
   enable_testing()

@@ -10,6 +10,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-dev python3-numpy python3-pytest python3-matplotlib pybind11-dev
   chromium
+  clang libclang-rt-14-dev
 )
 
 missing=()

@@ -8,6 +8,7 @@
 #include <optional>
 
 #include "commands.hpp"
+#include "quadgnc/app/flight_output.hpp"
 #include "quadgnc/app/montecarlo.hpp"
 #include "quadgnc/app/scenario.hpp"
 #include "quadgnc/error.hpp"
@@ -24,6 +25,7 @@ void add_montecarlo_command(CLI::App& app) {
     std::string out = "montecarlo";
     app::CampaignOptions campaign;
     std::optional<double> wind_max_n;
+    std::optional<int> replay;
     bool quiet = false;
   };
   auto o = std::make_shared<Options>();
@@ -41,6 +43,10 @@ void add_montecarlo_command(CLI::App& app) {
                   "Override montecarlo.wind_force_max_n (N): wind magnitude uniform in "
                   "[wind_force_min_n, this]")
       ->check(CLI::Range(0.0, 1000.0));
+  cmd->add_option("--replay", o->replay,
+                  "Fly only run RUN of the campaign (same --seed) and write its flight outputs "
+                  "(log.csv, summary.json, report.html) to --out")
+      ->check(CLI::Range(0, 10'000'000 - 1));
   cmd->add_option("--out", o->out, "Output folder")->capture_default_str();
   cmd->add_flag("--quiet", o->quiet, "Print nothing on success");
   cmd->callback([o] {
@@ -51,6 +57,19 @@ void add_montecarlo_command(CLI::App& app) {
       if (settings.wind_force_min_N > *o->wind_max_n) {
         throw InputError("--wind-max", "must not be below montecarlo.wind_force_min_n");
       }
+    }
+    if (o->replay) {
+      settings.validate();
+      const std::uint64_t seed = app::run_seed(o->campaign.seed, *o->replay);
+      const flight::FlightConfig c =
+          app::run_config(config, settings, app::draw_dispersion(settings, seed));
+      const flight::FlightResult result = flight::fly(c);
+      app::write_run_outputs(result, c, o->out);
+      if (!o->quiet) {
+        std::cout << fmt::format("run {} (seed {}): ", *o->replay, seed)
+                  << app::human_summary(result);
+      }
+      return;
     }
     const bool tty = isatty(fileno(stderr)) != 0 && !o->quiet;
     const app::CampaignResult result =

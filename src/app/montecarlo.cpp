@@ -122,6 +122,16 @@ flight::FlightConfig apply_dispersion(const flight::FlightConfig& nominal,
   return c;
 }
 
+flight::FlightConfig run_config(const flight::FlightConfig& nominal,
+                                const MonteCarloSettings& settings, const DispersionDraw& draw) {
+  flight::FlightConfig c = apply_dispersion(nominal, draw);
+  if (!settings.wall_clock_budgets) {
+    c.guidance.mpc.update_budget_us = 0.0;
+    c.guidance.mpc.solver_time_limit_us = 0.0;
+  }
+  return c;
+}
+
 bool run_succeeded(const flight::FlightSummary& s, const MonteCarloSettings& settings) {
   return s.status != "diverged" && std::isfinite(s.final_position_error_m) &&
          s.final_position_error_m < settings.success_final_error_m &&
@@ -156,7 +166,7 @@ CampaignResult run_campaign(const flight::FlightConfig& nominal, const MonteCarl
     r.seed = run_seed(options.seed, i);
     r.draw = draw_dispersion(settings, r.seed);
     try {
-      const flight::FlightConfig c = apply_dispersion(nominal, r.draw);
+      const flight::FlightConfig c = run_config(nominal, settings, r.draw);
       const model::VehicleParams flown = c.true_vehicle();
       r.mass_kg = flown.mass_kg;
       r.inertia_diag_kgm2 = flown.inertia_kgm2.diagonal();
@@ -304,7 +314,8 @@ nlohmann::json campaign_summary_json(const flight::FlightConfig& nominal,
                       {"wind_force_max_n", settings.wind_force_max_N},
                       {"position_m", settings.position_m},
                       {"velocity_mps", settings.velocity_mps},
-                      {"sensor_noise_scale", settings.sensor_noise_scale}};
+                      {"sensor_noise_scale", settings.sensor_noise_scale},
+                      {"wall_clock_budgets", settings.wall_clock_budgets}};
   j["success_criterion"] =
       fmt::format("no error, not diverged, final position error < {} m, min altitude >= {} m",
                   settings.success_final_error_m, settings.success_min_altitude_m);

@@ -278,6 +278,7 @@ void read_montecarlo(TableReader t, MonteCarloSettings& m) {
   m.velocity_mps = t.number("velocity_mps", m.velocity_mps, NumberCheck::kNonNegative);
   m.sensor_noise_scale =
       t.number("sensor_noise_scale", m.sensor_noise_scale, NumberCheck::kNonNegative);
+  m.wall_clock_budgets = t.boolean("wall_clock_budgets", m.wall_clock_budgets);
   m.success_final_error_m =
       t.number("success_final_error_m", m.success_final_error_m, NumberCheck::kPositive);
   m.success_min_altitude_m = t.number("success_min_altitude_m", m.success_min_altitude_m);

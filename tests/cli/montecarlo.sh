@@ -86,6 +86,16 @@ assert s["wall_time_s"] > 0 and s["runs_per_s"] > 0
 PY
 grep -qF "success" "$tmp/t2.out" || { echo "no summary line on stdout"; fail=1; }
 
+# --replay re-flies one run from the campaign seed: the same flight as its row.
+"$bin" montecarlo "$tmp/hop.toml" --seed 7 --replay 4 --out "$tmp/r4" --quiet
+python3 - "$tmp/t1/runs.csv" "$tmp/r4/summary.json" <<'PY' || fail=1
+import csv, json, sys
+row = list(csv.DictReader(open(sys.argv[1])))[4]
+s = json.load(open(sys.argv[2]))
+assert abs(float(row["final_error_m"]) - s["final_position_error_m"]) <= 1e-8 * (1 + s["final_position_error_m"]), (row["final_error_m"], s["final_position_error_m"])
+assert abs(float(row["max_tilt_deg"]) - s["max_tilt_deg"]) <= 1e-6, (row["max_tilt_deg"], s["max_tilt_deg"])
+PY
+
 # A different seed gives different draws; the same seed the same draws.
 "$bin" montecarlo "$tmp/hop.toml" --runs 2 --seed 8 --threads 2 --out "$tmp/s8" --quiet
 a=$(sed -n 2p "$tmp/t1/runs.csv" | cut -d, -f3)

@@ -2,15 +2,15 @@
 // Monte-Carlo campaigns: one scenario flown many times with randomised
 // vehicle, wind and initial state (`quadgnc montecarlo`).
 //
-// Reproducibility. Run i of a campaign with seed S draws its dispersions from
-// std::mt19937_64(run_seed(S, i)), run_seed = splitmix64(S + (i + 1) * golden
-// gamma): a run is reproducible from its own seed alone (printed in runs.csv),
-// independent of the other runs, of the run count and of the thread count.
-// Runs are flown on a pool of `threads` std::threads that take run indices
-// from one shared atomic counter; results are stored by run index, so the
-// output order does not depend on scheduling. flight::fly keeps all its
-// state in locals and the objects it builds (no globals, no mutable statics),
-// so concurrent flights share nothing.
+// Reproducibility. Wall-clock budgets are off in a campaign unless
+// `wall_clock_budgets` (below), so a flight depends only on its draw. Run i of a campaign with seed
+// S draws its dispersions from std::mt19937_64(run_seed(S, i)), run_seed = splitmix64(S + (i + 1) *
+// golden gamma): a run is reproducible from its own seed alone (printed in runs.csv), independent
+// of the other runs, of the run count and of the thread count. Runs are flown on a pool of
+// `threads` std::threads that take run indices from one shared atomic counter; results are stored
+// by run index, so the output order does not depend on scheduling. flight::fly keeps all its state
+// in locals and the objects it builds (no globals, no mutable statics), so concurrent flights share
+// nothing.
 //
 // Dispersions (scenario table [montecarlo], every key optional; defaults in
 // MonteCarloSettings). `distribution` = "uniform": each quantity is uniform
@@ -65,6 +65,12 @@ struct MonteCarloSettings {
   double position_m = 0.2;
   double velocity_mps = 0.1;
   double sensor_noise_scale = 1.0;  ///< hook: no sensors yet
+  /// Keep the scenario's wall-clock budgets (guidance update_budget_us,
+  /// solver_time_limit_us). Off by default: they make a flight depend on
+  /// the machine's load (a preempted solve counts as over budget), so runs
+  /// would not be reproducible from their seed. Solve times are measured and
+  /// reported either way.
+  bool wall_clock_budgets = false;
   double success_final_error_m = 0.1;
   double success_min_altitude_m = 0.0;
 
@@ -117,6 +123,12 @@ struct CampaignResult {
 /// The nominal config with the draw applied (true vehicle, wind, initial state).
 [[nodiscard]] flight::FlightConfig apply_dispersion(const flight::FlightConfig& nominal,
                                                     const DispersionDraw& draw);
+
+/// The flight run `draw` flies: apply_dispersion, and without
+/// settings.wall_clock_budgets the wall-clock budgets set to 0 (none).
+[[nodiscard]] flight::FlightConfig run_config(const flight::FlightConfig& nominal,
+                                              const MonteCarloSettings& settings,
+                                              const DispersionDraw& draw);
 
 /// The success criterion of the header comment.
 [[nodiscard]] bool run_succeeded(const flight::FlightSummary& summary,
