@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets of fuzz/ with clang (ASan + UBSan) in
+# build-fuzz/ and runs each for a bounded time on its corpus fuzz/corpus/<target>/.
+# Usage: scripts/fuzz.sh [seconds per target, default 20]
+# New inputs found while fuzzing go to build-fuzz/corpus/<target>/ (not the
+# committed seeds); a crash leaves build-fuzz/crash-* and fails the script.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+seconds="${1:-20}"
+build="$root/build-fuzz"
+jobs="${QUADGNC_JOBS:-2}"
+targets=(fuzz_scenario fuzz_wrench_csv fuzz_reference_csv fuzz_solver_input)
+
+launcher=()
+if command -v ccache >/dev/null 2>&1; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
+cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
+  -DQUADGNC_FUZZ=ON -DQUADGNC_BUILD_TESTS=OFF -DQUADGNC_BUILD_BENCH=OFF \
+  -DQUADGNC_BUILD_PYTHON=OFF "${launcher[@]}" >/dev/null
+cmake --build "$build" -j"$jobs" --target fuzz_targets
+
+export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1}"
+export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
+for t in "${targets[@]}"; do
+  seeds="$root/fuzz/corpus/$t"
+  work="$build/corpus/$t"
+  mkdir -p "$work"
+  echo "fuzz: $t for ${seconds}s"
+  (cd "$build" && "./fuzz/$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+     -max_len=4096 -print_final_stats=1 "$work" "$seeds" 2>"$build/$t.log") || {
+    echo "fuzz: $t FAILED; last lines of $build/$t.log:"
+    tail -n 40 "$build/$t.log"
+    exit 1
+  }
+  grep -E "^stat::number_of_executed_units|^stat::new_units_added" "$build/$t.log" || true
+done
+echo "fuzz: all targets ran ${seconds}s without a crash"
