@@ -23,6 +23,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "quadgnc/flight/flight_config.hpp"
@@ -56,6 +57,8 @@ struct SampleRecord {
   bool solved = false;
   bool infeasible = false;
   bool saturated = false;  ///< the allocation saturated during this sample
+  /// kFallback: why and what instead (guidance::GuidanceStep), else "".
+  std::string_view fallback_reason, fallback_action;
   /// EMC estimates at t_k (zero with disturbance estimation off): the
   /// acceleration disturbance D_hat (local, m/s^2) and the yaw torque
   /// disturbance I_zz D_psi_hat (N m).
