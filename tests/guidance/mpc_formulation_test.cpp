@@ -76,15 +76,15 @@ TEST_P(Standard, SolvesFeasiblyAndJMatchesTheSolverObjective) {
   // Optimality probe: a feasible perturbation cannot lower J (convexity).
   std::vector<Vector3d> b = a;
   for (int k = 0; k < f.horizon; ++k) b[k] *= 0.999;
-  if (quadgnc::guidance::formulation_violation(f, b) <= 0.0)
+  if (quadgnc::guidance::formulation_violation(f, b) <= 0.0) {
     EXPECT_GE(formulation_objective(f, b), J - 1e-9 * (1.0 + std::abs(J)));
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Problems, Standard, ::testing::ValuesIn(StandardProblem::Names()),
-                         [](const auto& info) {
-                           std::string n = info.param;
-                           for (auto& c : n)
-                             if (c == '-') c = '_';
+                         [](const auto& param_info) {
+                           std::string n = param_info.param;
+                           std::replace(n.begin(), n.end(), '-', '_');
                            return n;
                          });
 
