@@ -7,7 +7,7 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bin="${1:-$root/build}/apps/quadgnc/quadgnc"
 echo "| scenario | final error m | to 5 cm s | peak tilt (roll, pitch) deg | peak thrust N | bound excess | infeasible | fallbacks | solve median / max us |"
 echo "|---|---|---|---|---|---|---|---|---|"
-for s in thesis-polynomial thesis-tbvp thesis-tracking thesis-tracking-bounded thesis-tracking-weighted thesis-figure8; do
+for s in thesis-polynomial thesis-tbvp thesis-tracking thesis-tracking-bounded thesis-tracking-weighted thesis-figure8 thesis-tbvp-wind hover-wind; do
   "$bin" run "$root/scenarios/$s.toml" --out "$root/out/$s" --quiet
   /usr/bin/env python3 - "$root/out/$s/summary.json" "$s" <<'PY'
 import json, sys
