@@ -107,6 +107,7 @@ DispersionDraw draw_dispersion(const MonteCarloSettings& s, std::uint64_t seed) 
   d.position_offset_m.z() = std::abs(d.position_offset_m.z());
   d.velocity_offset_mps.z() = std::abs(d.velocity_offset_mps.z());
   d.sensor_noise_scale = s.sensor_noise_scale;
+  d.sensor_seed = splitmix64(seed ^ 0x5e4503ULL);  // independent of the draws above
   return d;
 }
 
@@ -119,6 +120,20 @@ flight::FlightConfig apply_dispersion(const flight::FlightConfig& nominal,
   c.disturbances.constant_force_local_N += d.wind_force_local_N;
   c.initial.position_m += d.position_offset_m;
   c.initial.velocity_mps += d.velocity_offset_mps;
+  if (c.sensors) {
+    // A fresh noise and bias realisation per run (the sensor seed follows the
+    // run's), with every noise level scaled by sensor_noise_scale.
+    sim::SensorSuiteConfig& sc = *c.sensors;
+    sc.seed = d.sensor_seed;
+    const double k = d.sensor_noise_scale;
+    sc.accel.noise_std_mps2 *= k;
+    sc.gyro.noise_std_radps *= k;
+    sc.mag.noise_std_uT *= k;
+    sc.sonar.noise_std_m *= k;
+    sc.gps.position_noise_m *= k;
+    sc.gps.velocity_noise_mps *= k;
+    sc.gps.altitude_noise_m *= k;
+  }
   return c;
 }
 

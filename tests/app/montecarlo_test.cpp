@@ -81,6 +81,26 @@ TEST(MonteCarlo, DispersionPerturbsOnlyTheTrueVehicleAndComposesWithModelErrors)
   EXPECT_EQ(c.initial.position_m, d.position_offset_m);
 }
 
+TEST(MonteCarlo, SensorNoiseIsScaledAndRedrawnPerRun) {
+  flight::FlightConfig nominal;
+  nominal.sensors.emplace();
+  const sim::SensorSuiteConfig base = *nominal.sensors;
+  MonteCarloSettings s;
+  s.sensor_noise_scale = 2.0;
+  const DispersionDraw d0 = draw_dispersion(s, run_seed(7, 0));
+  const DispersionDraw d1 = draw_dispersion(s, run_seed(7, 1));
+  EXPECT_NE(d0.sensor_seed, d1.sensor_seed);
+  EXPECT_EQ(d0.sensor_seed, draw_dispersion(s, run_seed(7, 0)).sensor_seed);  // reproducible
+  const flight::FlightConfig c = apply_dispersion(nominal, d0);
+  ASSERT_TRUE(c.sensors.has_value());
+  EXPECT_EQ(c.sensors->seed, d0.sensor_seed);
+  EXPECT_DOUBLE_EQ(c.sensors->gps.position_noise_m, 2.0 * base.gps.position_noise_m);
+  EXPECT_DOUBLE_EQ(c.sensors->gyro.noise_std_radps, 2.0 * base.gyro.noise_std_radps);
+  EXPECT_DOUBLE_EQ(c.sensors->accel.noise_std_mps2, 2.0 * base.accel.noise_std_mps2);
+  // A flight without sensors is left without them.
+  EXPECT_FALSE(apply_dispersion(flight::FlightConfig{}, d0).sensors.has_value());
+}
+
 TEST(MonteCarlo, CampaignIsIndependentOfTheThreadCount) {
   const flight::FlightConfig nominal = parse_scenario(R"(
 name = "hop"

@@ -49,8 +49,11 @@ assert s["min_altitude_m"] >= 0.0
 assert s["final_position_error_m"] > 1.0  # it did not fly to the target on garbage
 PY
 # Control experiment: the same flight with the default iteration limit plans
-# and arrives without a fallback.
-sed 's/solver_max_iterations = 1/solver_max_iterations = 60/' "$tmp/starved.toml" > "$tmp/fed.toml"
+# and arrives without a fallback. No wall-clock budget here: under the
+# sanitizers a solve can take longer than the 50 ms default budget, which
+# would make this a test of the machine's speed.
+sed -e 's/solver_max_iterations = 1/solver_max_iterations = 60\nupdate_budget_us = 0.0/' \
+  "$tmp/starved.toml" > "$tmp/fed.toml"
 "$bin" run "$tmp/fed.toml" --out "$tmp/fed" --quiet
 python3 - "$tmp/fed/summary.json" <<'PY'
 import json, sys

@@ -30,8 +30,11 @@
 //                 offset is folded to >= 0 (|d|) so the start is never below
 //                 the nominal height (the thesis starts on the ground, z = 0)
 //   velocity_mps  initial velocity per axis ~ D(velocity_mps), z folded alike
-//   sensor_noise_scale  multiplies the sensor noise levels once the flight
-//                 has sensors (hook: recorded, no effect yet)
+//   sensor_noise_scale  multiplies the white-noise levels of every sensor
+//                 (accel, gyro, mag, sonar, GPS position/velocity/altitude)
+//                 when the scenario has [sensors]; each run also gets its
+//                 own sensor seed (noise and bias realisation) derived from
+//                 the run's seed
 //
 // Mass and inertia dispersions change the TRUE vehicle only
 // (flight::FlightConfig::model_errors, composed with any the scenario
@@ -64,7 +67,7 @@ struct MonteCarloSettings {
   double wind_force_max_N = 0.5;
   double position_m = 0.2;
   double velocity_mps = 0.1;
-  double sensor_noise_scale = 1.0;  ///< hook: no sensors yet
+  double sensor_noise_scale = 1.0;  ///< white-noise multiplier (scenarios with [sensors])
   /// Keep the scenario's wall-clock budgets (guidance update_budget_us,
   /// solver_time_limit_us). Off by default: they make a flight depend on
   /// the machine's load (a preempted solve counts as over budget), so runs
@@ -88,6 +91,7 @@ struct DispersionDraw {
   Eigen::Vector3d position_offset_m = Eigen::Vector3d::Zero();
   Eigen::Vector3d velocity_offset_mps = Eigen::Vector3d::Zero();
   double sensor_noise_scale = 1.0;
+  std::uint64_t sensor_seed = 1;  ///< the run's sensor noise realisation
 };
 
 struct CampaignOptions {
