@@ -16,6 +16,7 @@
 
 #include "quadgnc/app/report.hpp"
 #include "quadgnc/error.hpp"
+#include "quadgnc/math/statistics.hpp"
 
 namespace quadgnc::app {
 namespace {
@@ -278,14 +279,7 @@ void write_runs_csv(const std::string& path, const CampaignResult& result) {
   if (!out) throw InputError("--out", "failed while writing '" + path + "'");
 }
 
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const double pos = q * static_cast<double>(v.size() - 1);
-  const auto lo = static_cast<std::size_t>(std::floor(pos));
-  const auto hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
-}
+using math::percentile;
 
 nlohmann::json campaign_summary_json(const flight::FlightConfig& nominal,
                                      const MonteCarloSettings& settings,

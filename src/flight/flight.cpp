@@ -9,6 +9,7 @@
 #include "quadgnc/control/flatness.hpp"
 #include "quadgnc/error.hpp"
 #include "quadgnc/guidance/polynomial_guidance.hpp"
+#include "quadgnc/math/statistics.hpp"
 #include "quadgnc/model/allocation.hpp"
 #include "quadgnc/nav/navigator.hpp"
 #include "quadgnc/sim/sensors.hpp"
@@ -27,14 +28,7 @@ void thesis_angles(const Eigen::Vector3d& b3, double& roll_rad, double& pitch_ra
   pitch_rad = std::asin(std::clamp(b3.y(), -1.0, 1.0));
 }
 
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const double pos = q * static_cast<double>(v.size() - 1);
-  const auto lo = static_cast<std::size_t>(std::floor(pos));
-  const auto hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
-}
+using math::percentile;
 
 control::CascadeParams controller_params(const FlightConfig& c) {
   control::CascadeParams p = c.control;

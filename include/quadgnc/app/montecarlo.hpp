@@ -165,7 +165,4 @@ void write_campaign_outputs(const flight::FlightConfig& nominal, const MonteCarl
                             const CampaignOptions& options, const CampaignResult& result,
                             const std::string& out_dir, const std::string& field = "--out");
 
-/// Linear-interpolated percentile (q in [0, 1]) of the values; 0 if empty.
-[[nodiscard]] double percentile(std::vector<double> values, double q);
-
 }  // namespace quadgnc::app
