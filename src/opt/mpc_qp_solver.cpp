@@ -981,8 +981,14 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
   summary_ = MpcQpSummary{};
   if (nx_ == 0) throw InputError("MpcQpSolver", "setup() has not been called");
   auto finish = [&](SolveStatus s) -> const MpcQpSummary& {
-    summary_.status = s;
     summary_.objective = objective();
+    // Data near overflow can meet the scaled tests with an infinite objective
+    // (found by fuzz_solver_input): that is never a usable solution.
+    if ((s == SolveStatus::kSolved || s == SolveStatus::kSolvedInaccurate) &&
+        !std::isfinite(summary_.objective)) {
+      s = SolveStatus::kNumericalFailure;
+    }
+    summary_.status = s;
     summary_.solve_time_us = elapsed_us();
     bx_.scatter_multipliers(0, (n_ + 1) * nx_);
     bu_.scatter_multipliers(0, n_ * nu_);
