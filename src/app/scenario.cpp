@@ -185,6 +185,24 @@ void read_reference(TableReader t, flight::ReferenceSettings& r, const std::stri
   t.finish();
 }
 
+/// One gust table ([[disturbances.gusts]]: 1-cosine; [[faults.gust]]: a
+/// sudden step front) into the shared gust list.
+void add_gust(TableReader& g, sim::Disturbances& d, bool sudden) {
+  sim::Gust gust;
+  gust.sudden = sudden;
+  gust.start_s = g.number("start_s", gust.start_s, NumberCheck::kNonNegative);
+  gust.duration_s = g.number("duration_s", gust.duration_s, NumberCheck::kPositive);
+  gust.force_local_N = g.vec3("force_local_n", gust.force_local_N);
+  gust.torque_body_Nm = g.vec3("torque_body_nm", gust.torque_body_Nm);
+  g.finish();
+  if (d.gust_count() >= sim::Disturbances::kMaxGusts) {
+    throw InputError(g.path(), "too many gusts (at most " +
+                                   std::to_string(sim::Disturbances::kMaxGusts) +
+                                   ", [[disturbances.gusts]] and [[faults.gust]] together)");
+  }
+  d.add_gust(gust);
+}
+
 void read_disturbances(TableReader t, sim::Disturbances& d, flight::ModelErrors& errors) {
   for (auto [key, value] : {std::pair{"mass_error", &errors.mass_error},
                             std::pair{"inertia_error", &errors.inertia_error}}) {
@@ -215,19 +233,7 @@ void read_disturbances(TableReader t, sim::Disturbances& d, flight::ModelErrors&
     }
     d.add_random_gusts(o);
   }
-  for (auto& g : t.tables("gusts")) {
-    sim::Gust gust;
-    gust.start_s = g.number("start_s", gust.start_s, NumberCheck::kNonNegative);
-    gust.duration_s = g.number("duration_s", gust.duration_s, NumberCheck::kPositive);
-    gust.force_local_N = g.vec3("force_local_n", gust.force_local_N);
-    gust.torque_body_Nm = g.vec3("torque_body_nm", gust.torque_body_Nm);
-    g.finish();
-    if (d.gust_count() >= sim::Disturbances::kMaxGusts) {
-      throw InputError(g.path(), "too many gusts (at most " +
-                                     std::to_string(sim::Disturbances::kMaxGusts) + ")");
-    }
-    d.add_gust(gust);
-  }
+  for (auto& g : t.tables("gusts")) add_gust(g, d, /*sudden=*/false);
   t.finish();
 }
 
@@ -352,20 +358,7 @@ void read_faults(TableReader t, std::optional<sim::SensorSuiteConfig>& sensors,
     if (rf.efficiency > 1.0) f.fail("efficiency", "must be in [0, 1] (fraction of thrust left)");
     rotor_faults.add(rf);
   }
-  for (auto& f : t.tables("gust")) {
-    sim::Gust g;
-    g.sudden = true;
-    g.start_s = f.number("start_s", g.start_s, NumberCheck::kNonNegative);
-    g.duration_s = f.number("duration_s", g.duration_s, NumberCheck::kPositive);
-    g.force_local_N = f.vec3("force_local_n", g.force_local_N);
-    g.torque_body_Nm = f.vec3("torque_body_nm", g.torque_body_Nm);
-    f.finish();
-    if (disturbances.gust_count() >= sim::Disturbances::kMaxGusts) {
-      throw InputError(f.path(),
-                       "at most " + std::to_string(sim::Disturbances::kMaxGusts) + " gusts in all");
-    }
-    disturbances.add_gust(g);
-  }
+  for (auto& f : t.tables("gust")) add_gust(f, disturbances, /*sudden=*/true);
   const std::vector<std::string> names = {"accel", "gyro", "mag", "sonar", "gps"};
   auto sensor_of = [&](TableReader& f) {
     const std::string name = f.string("sensor", "", names);

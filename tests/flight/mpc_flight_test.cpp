@@ -4,22 +4,12 @@
 
 #include "quadgnc/flight/flight.hpp"
 #include "quadgnc/guidance/mpc_guidance.hpp"
+#include "thesis_configs.hpp"
 
 namespace quadgnc::flight {
 namespace {
 
-FlightConfig thesis_tbvp() {
-  FlightConfig c;
-  c.name = "thesis-tbvp";
-  c.simulation.duration_s = 15.0;
-  c.target.given = true;
-  c.target.position_m = Eigen::Vector3d(10.0, 10.0, 10.0);
-  c.target.departure_time_s = 3.0;
-  c.target.arrival_time_s = 12.0;
-  c.guidance.method = GuidanceMethod::kTbvp;
-  c.guidance.mpc.preset = "thesis-tbvp";
-  return c;
-}
+using testing::thesis_tbvp;
 
 TEST(TbvpFlight, ArrivesInHoverWithinFiveCentimetres) {
   const FlightResult r = fly(thesis_tbvp());

@@ -7,22 +7,12 @@
 
 #include "quadgnc/error.hpp"
 #include "quadgnc/flight/flight.hpp"
+#include "thesis_configs.hpp"
 
 namespace quadgnc::flight {
 namespace {
 
-FlightConfig thesis_tbvp() {
-  FlightConfig c;
-  c.name = "thesis-tbvp";
-  c.simulation.duration_s = 15.0;
-  c.target.given = true;
-  c.target.position_m = Eigen::Vector3d(10.0, 10.0, 10.0);
-  c.target.departure_time_s = 3.0;
-  c.target.arrival_time_s = 12.0;
-  c.guidance.method = GuidanceMethod::kTbvp;
-  c.guidance.mpc.preset = "thesis-tbvp";
-  return c;
-}
+using testing::thesis_tbvp;
 
 /// An RTK-class GPS (u-blox ZED-F9P class: 1-2 cm, 0.02 m/s): a 10 cm arrival
 /// needs a centimetre-class position fix; the default standalone GPS (1 m)
