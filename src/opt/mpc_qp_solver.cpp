@@ -76,6 +76,7 @@ std::string MpcQpOptions::validate() const {
   if (!std::isfinite(regularization) || regularization < 0.0)
     return "regularization: must be finite and >= 0";
   if (!positive(initial_slack)) return "initial_slack: must be positive and finite";
+  if (!positive(projection_floor)) return "projection_floor: must be positive and finite";
   if (!positive(divergence_threshold)) return "divergence_threshold: must be positive and finite";
   return {};
 }
@@ -98,19 +99,31 @@ std::string MpcQpSummary::BriefReport() const {
 }
 
 namespace {
-// Solves (L L') X = X in place, L the lower triangle of a Cholesky factor of
-// small fixed size, by row operations on X.
+// X <- L^{-1} X and X <- L^{-T} X in place, L the lower triangle of a
+// Cholesky factor of small fixed size, by row operations on X (Eigen's
+// triangular solves with a matrix right-hand side take a generic blocked path
+// that costs more than the whole Riccati step at these sizes).
 template <typename MatL, typename MatX>
-void chol_solve(const MatL& L, MatX& X) {
+void chol_forward(const MatL& L, MatX& X) {
   const Eigen::Index n = L.rows();
   for (Eigen::Index i = 0; i < n; ++i) {
     for (Eigen::Index l = 0; l < i; ++l) X.row(i) -= L(i, l) * X.row(l);
     X.row(i) /= L(i, i);
   }
+}
+template <typename MatL, typename MatX>
+void chol_backward(const MatL& L, MatX& X) {
+  const Eigen::Index n = L.rows();
   for (Eigen::Index i = n - 1; i >= 0; --i) {
     for (Eigen::Index l = i + 1; l < n; ++l) X.row(i) -= L(l, i) * X.row(l);
     X.row(i) /= L(i, i);
   }
+}
+// X <- (L L')^{-1} X.
+template <typename MatL, typename MatX>
+void chol_solve(const MatL& L, MatX& X) {
+  chol_forward(L, X);
+  chol_backward(L, X);
 }
 }  // namespace
 
@@ -736,15 +749,19 @@ bool MpcQpSolver<NX, NU>::factorize() {
       Ge_.noalias() += BtP_.lazyProduct(A_[k]);
     }
     Re_.diagonal() += seg_u(bu_.D, k);
-    Re_.diagonal().array() += options_.regularization;
+    Re_.diagonal().array() +=
+        reg_boost_ > 1.0 ? std::max(options_.regularization,
+                                    reg_boost_ * 1e-16 * (1.0 + Re_.diagonal().cwiseAbs().maxCoeff()))
+                         : options_.regularization;
     Re_llt_[k].compute(Re_);
     if (Re_llt_[k].info() != Eigen::Success) return false;
     if constexpr (kSmallNu) {
-      // Small fixed NU: Cholesky solves by row operations (Eigen's triangular
-      // solves with a matrix right-hand side take a generic blocked path that
-      // costs more than the whole Riccati step at these sizes).
+      // Square-root form: Ge <- Yg = L^{-1} Ge, K = -L^{-T} Yg, and below
+      // P -= Yg' Yg, G += Yw' Yw, W -= Yg' Yw with Yw = L^{-1} B'W: each
+      // Schur complement is one symmetric product of half-solved factors.
+      chol_forward(Re_llt_[k].matrixLLT(), Ge_);
       K_[k] = -Ge_;
-      chol_solve(Re_llt_[k].matrixLLT(), K_[k]);
+      chol_backward(Re_llt_[k].matrixLLT(), K_[k]);
     } else {
       K_[k] = -Ge_;
       Re_llt_[k].solveInPlace(K_[k]);
@@ -761,12 +778,12 @@ bool MpcQpSolver<NX, NU>::factorize() {
       }
       RBW_ = BW_;
       if constexpr (kSmallNu) {
-        chol_solve(Re_llt_[k].matrixLLT(), RBW_);
+        chol_forward(Re_llt_[k].matrixLLT(), RBW_);
+        G_.noalias() += RBW_.transpose().lazyProduct(RBW_);
       } else {
         Re_llt_[k].solveInPlace(RBW_);
+        G_.noalias() += BW_.transpose().lazyProduct(RBW_);
       }
-      Mk_[k] = -RBW_;
-      G_.noalias() += BW_.transpose().lazyProduct(RBW_);
       if (k >= 1) {
         if (sp) {
           PA_.setZero();  // W' A
@@ -775,8 +792,14 @@ bool MpcQpSolver<NX, NU>::factorize() {
         } else {
           Wk_[k].noalias() = A_[k].transpose().lazyProduct(Wk_[k + 1]);
         }
-        Wk_[k].noalias() += K_[k].transpose().lazyProduct(BW_);
+        if constexpr (kSmallNu) {
+          Wk_[k].noalias() -= Ge_.transpose().lazyProduct(RBW_);
+        } else {
+          Wk_[k].noalias() += K_[k].transpose().lazyProduct(BW_);
+        }
       }
+      if constexpr (kSmallNu) chol_backward(Re_llt_[k].matrixLLT(), RBW_);
+      Mk_[k] = -RBW_;
     }
     if (k >= 1) {
       MatXX& Pk = P_[k];
@@ -791,20 +814,39 @@ bool MpcQpSolver<NX, NU>::factorize() {
         AtP_.noalias() = A_[k].transpose().lazyProduct(P);
         Pk.noalias() += AtP_.lazyProduct(A_[k]);
       }
-      Pk.noalias() += Ge_.transpose().lazyProduct(K_[k]);
+      if constexpr (kSmallNu) {
+        Pk.noalias() -= Ge_.transpose().lazyProduct(Ge_);
+      } else {
+        Pk.noalias() += Ge_.transpose().lazyProduct(K_[k]);
+      }
       Pk.diagonal() += seg_x(bx_.D, k);
       He_ = Pk.transpose();
       Pk = 0.5 * (Pk + He_);
     }
   }
   if (nt_ > 0) {
-    const double reg = 1e-13 * (1.0 + G_.diagonal().cwiseAbs().maxCoeff());
+    const double reg = reg_boost_ * 1e-13 * (1.0 + G_.diagonal().cwiseAbs().maxCoeff());
     G_.diagonal().array() += reg;
     for (int i = nt_; i < nx_; ++i) G_(i, i) = 1.0;  // padded rows: nu_i = 0
     G_llt_.compute(G_);
     if (G_llt_.info() != Eigen::Success) return false;
   }
   return true;
+}
+
+template <int NX, int NU>
+bool MpcQpSolver<NX, NU>::factorize_robust() {
+  // Near the end of a degenerate problem (more active rows than degrees of
+  // freedom, barrier ratios beyond 1e12) Re_k or G can lose definiteness in
+  // rounding; one retry with a regularisation relative to the largest
+  // diagonal (1e-12 of it for Re_k, 1e-9 for G) keeps the iteration going at
+  // a small cost in accuracy of that Newton step.
+  reg_boost_ = 1.0;
+  if (factorize()) return true;
+  reg_boost_ = 1e4;
+  const bool ok = factorize();
+  reg_boost_ = 1.0;
+  return ok;
 }
 
 // ---- Newton step for the current right-hand side ----------------------------
@@ -882,7 +924,6 @@ void MpcQpSolver<NX, NU>::solve_newton() {
     }
   }
   nup_ = tnu_ + dnu_;
-  // New costates pi+_k = P_k dx_k + p_k + W_k dnu (p_k of the pass above).
   for (int k = 1; k <= n_; ++k) {
     auto pn = seg_x(pip_, k);
     pn = seg_x(pvec_, k);
@@ -970,6 +1011,40 @@ void MpcQpSolver<NX, NU>::take_step(double a) {
   }
 }
 
+// ---- cold start: one Newton projection ------------------------------------------
+template <int NX, int NU>
+bool MpcQpSolver<NX, NU>::newton_initial_point() {
+  // The default point (u clamped to 0, x simulated, slacks and multipliers
+  // s0) is far from the terminal rows and from the multipliers' scale, and
+  // the first IPM steps are short (tbvp-thesis-N150: five steps of 0.02-0.45).
+  // One affine Newton step from it, taken in full, satisfies the dynamics and
+  // the terminal rows exactly; the bound rows are then moved back inside the
+  // cone (Mehrotra's starting-point idea, applied per row). Soft rows keep
+  // their default start. Measured iterations of the six standard problems:
+  // 17 16 16 12 13 11 without, 14 13 11 12 13 11 with.
+  compute_residuals();
+  barrier_terms(false, 0.0);
+  if (!factorize_robust()) return false;
+  solve_newton();
+  recover_bound_steps(false, 0.0);
+  const int ex = (n_ + 1) * nx_, eu = n_ * nu_;
+  x_.head(ex) += dx_.head(ex);
+  u_.head(eu) += du_.head(eu);
+  pi_.segment(nx_, n_ * nx_) = pip_.segment(nx_, n_ * nx_);
+  if (nt_ > 0) tnu_ = nup_;
+  // Each hard row keeps its new slack and multiplier, floored per row (a
+  // global Mehrotra shift lets one row that the step violates inflate every
+  // row: measured 16 iterations on tbvp-thesis-N150 against 14 per row).
+  const double fl = options_.projection_floor;
+  for (Boxes* B : {&bx_, &bu_}) {
+    for (int j = 0; j < B->nh; ++j) {
+      B->t(j) = std::max(B->t(j) + B->dt(j), std::min(fl, 0.5 * B->wd(j)));
+      B->l(j) = std::max(B->l(j) + B->dl(j), fl);
+    }
+  }
+  return true;
+}
+
 // ---- main loop -----------------------------------------------------------------
 template <int NX, int NU>
 const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
@@ -1025,6 +1100,8 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
     }
   }
   initialize(warm_shift);
+  // A failed projection leaves the default point (the loop then reports).
+  if (!summary_.warm_started && options_.newton_initial_point) newton_initial_point();
   const int m = std::max(1, complementarity_count());
   const double tau = options_.fraction_to_boundary;
   double rp_hist[64];
@@ -1074,7 +1151,7 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
     // Predictor (affine scaling) step.
     const double mu = gap / m;
     barrier_terms(false, 0.0);
-    if (!factorize())
+    if (!factorize_robust())
       return finish(near() ? SolveStatus::kSolvedInaccurate : SolveStatus::kNumericalFailure);
     solve_newton();
     const double a_aff = std::min(1.0, recover_bound_steps(false, 0.0));

@@ -82,6 +82,8 @@ struct MpcQpOptions {
   double regularization = 1e-11;        ///< added to the diagonal of each Re_k (singular R).
   double initial_slack = 0.1;           ///< cold start: minimum slack and multiplier value.
   bool presolve_check = true;          ///< interval propagation for infeasibility before iterating.
+  bool newton_initial_point = true;    ///< cold start from one projected Newton step.
+  double projection_floor = 1.0;       ///< least slack / multiplier after that projection.
   double divergence_threshold = 1e10;  ///< |multiplier| or |iterate| deemed divergent.
 
   /// Empty when valid, otherwise "field: reason".
@@ -232,9 +234,11 @@ class MpcQpSolver {
   void validate_data() const;
   bool presolve_infeasible();
   void initialize(int warm_shift);
+  bool newton_initial_point();
   void compute_residuals();
   void barrier_terms(bool corrector, double sigma_mu);
   bool factorize();
+  bool factorize_robust();
   void solve_newton();
   void forward_pass(bool with_nu);
   double recover_bound_steps(bool corrector, double sigma_mu);
@@ -309,6 +313,7 @@ class MpcQpSolver {
   InputVec tu_;
   double lin_scale_ = 1.0;
   double term_penalty_ = 0.0;
+  double reg_boost_ = 1.0;  // regularisation multiplier (factorize_robust)
 };
 
 extern template class MpcQpSolver<3, 1>;
