@@ -77,6 +77,7 @@ std::string MpcQpOptions::validate() const {
     return "regularization: must be finite and >= 0";
   if (!positive(initial_slack)) return "initial_slack: must be positive and finite";
   if (!positive(projection_floor)) return "projection_floor: must be positive and finite";
+  if (!positive(warm_floor)) return "warm_floor: must be positive and finite";
   if (!positive(divergence_threshold)) return "divergence_threshold: must be positive and finite";
   return {};
 }
@@ -118,6 +119,15 @@ void chol_backward(const MatL& L, MatX& X) {
     for (Eigen::Index l = i + 1; l < n; ++l) X.row(i) -= L(l, i) * X.row(l);
     X.row(i) /= L(i, i);
   }
+}
+// y += M x and y += M' x over the nonzeros of M (A_k, B_k of a sparse stage).
+template <typename NzT, typename X, typename Y>
+void nz_mul_add(const NzT* nz, int cnt, const X& x, Y& y) {
+  for (int t = 0; t < cnt; ++t) y(nz[t].i) += nz[t].v * x(nz[t].j);
+}
+template <typename NzT, typename X, typename Y>
+void nz_tmul_add(const NzT* nz, int cnt, const X& x, Y& y) {
+  for (int t = 0; t < cnt; ++t) y(nz[t].j) += nz[t].v * x(nz[t].i);
 }
 // X <- (L L')^{-1} X.
 template <typename MatL, typename MatX>
@@ -237,6 +247,8 @@ void MpcQpSolver<NX, NU>::setup(const MpcQpDims& dims, const MpcQpOptions& optio
   kvec_.setZero(N * nu_);
   gx_.setZero((N + 1) * nx_);
   gu_.setZero(N * nu_);
+  hx_.setZero((N + 1) * nx_);
+  hu_.setZero(N * nu_);
   BW_ = MatUX::Zero(nu_, nx_);
   RBW_ = MatUX::Zero(nu_, nx_);
   G_ = MatXX::Zero(nx_, nx_);
@@ -458,6 +470,44 @@ double MpcQpSolver<NX, NU>::objective() const {
   return f;
 }
 
+// ---- products with A_k, B_k (sparse stages use the nonzero lists) -----------
+template <int NX, int NU>
+template <typename X, typename Y>
+void MpcQpSolver<NX, NU>::a_mul_add(int k, const X& x, Y& y) const {
+  if (sparse_[k]) {
+    nz_mul_add(a_nz_.data() + static_cast<std::size_t>(k) * nx_ * nx_, a_cnt_[k], x, y);
+  } else {
+    y.noalias() += A_[k].lazyProduct(x);
+  }
+}
+template <int NX, int NU>
+template <typename X, typename Y>
+void MpcQpSolver<NX, NU>::a_tmul_add(int k, const X& x, Y& y) const {
+  if (sparse_[k]) {
+    nz_tmul_add(a_nz_.data() + static_cast<std::size_t>(k) * nx_ * nx_, a_cnt_[k], x, y);
+  } else {
+    y.noalias() += A_[k].transpose().lazyProduct(x);
+  }
+}
+template <int NX, int NU>
+template <typename X, typename Y>
+void MpcQpSolver<NX, NU>::b_mul_add(int k, const X& x, Y& y) const {
+  if (sparse_[k]) {
+    nz_mul_add(b_nz_.data() + static_cast<std::size_t>(k) * nx_ * nu_, b_cnt_[k], x, y);
+  } else {
+    y.noalias() += B_[k].lazyProduct(x);
+  }
+}
+template <int NX, int NU>
+template <typename X, typename Y>
+void MpcQpSolver<NX, NU>::b_tmul_add(int k, const X& x, Y& y) const {
+  if (sparse_[k]) {
+    nz_tmul_add(b_nz_.data() + static_cast<std::size_t>(k) * nx_ * nu_, b_cnt_[k], x, y);
+  } else {
+    y.noalias() += B_[k].transpose().lazyProduct(x);
+  }
+}
+
 // ---- presolve: interval propagation of the reachable box --------------------
 template <int NX, int NU>
 bool MpcQpSolver<NX, NU>::presolve_infeasible() {
@@ -566,7 +616,11 @@ void MpcQpSolver<NX, NU>::initialize(int warm_shift) {
   seg_x(x_, 0) = x0_;
   bx_.build(nx_, (n_ + 1) * nx_);
   bu_.build(0, n_ * nu_);
-  const double floor = warm ? 1e-2 * s0 : s0;
+  // Warm: the shifted point keeps its small slacks and multipliers (floored
+  // at warm_floor); a larger floor costs iterations on every warm solve
+  // (median iterations of the six standard runs: 6 3 11 4 5 5 at 1e-3,
+  // 4 2 13 4 3 4 at 1e-5), and a blocked start restarts cold (solve()).
+  const double floor = warm ? options_.warm_floor : s0;
   auto init_rows = [&](Boxes& B, const Eigen::VectorXd& y) {
     for (int j = 0; j < B.m; ++j) {
       const double tmin = std::min(floor, 0.5 * B.wd(j));
@@ -612,9 +666,9 @@ void MpcQpSolver<NX, NU>::compute_residuals() {
   rows(bu_, u_, n_ * nu_);
   for (int k = 0; k < n_; ++k) {
     auto r = seg_x(rdyn_, k);
-    r.noalias() = A_[k].lazyProduct(xs(k));
-    r.noalias() += B_[k].lazyProduct(us(k));
-    r += c_[k] - xs(k + 1);
+    r = c_[k] - xs(k + 1);
+    a_mul_add(k, xs(k), r);
+    b_mul_add(k, us(k), r);
     rp = std::max(rp, r.template lpNorm<Eigen::Infinity>());
   }
   if (nt_ > 0) {
@@ -622,14 +676,18 @@ void MpcQpSolver<NX, NU>::compute_residuals() {
     rterm_.noalias() -= C_.lazyProduct(xs(n_));
     rp = std::max(rp, rterm_.template lpNorm<Eigen::Infinity>());
   }
-  // Stationarity in x (stages 1..N) and u (0..N-1).
+  // Stationarity in x (stages 1..N) and u (0..N-1). The cost gradient
+  // H z + q_lin is kept (hx_, hu_): both Newton right-hand sides of the
+  // iteration start from it (barrier_terms).
   for (int k = 1; k <= n_; ++k) {
+    auto h = seg_x(hx_, k);
+    h.noalias() = Q_[k].lazyProduct(xs(k));
+    h += q_[k];
+    if (k < n_) h.noalias() += S_[k].transpose().lazyProduct(us(k));
     auto r = seg_x(rx_, k);
-    r.noalias() = Q_[k].lazyProduct(xs(k));
-    r += q_[k] - pis(k);
+    r = h - pis(k);
     if (k < n_) {
-      r.noalias() += S_[k].transpose().lazyProduct(us(k));
-      r.noalias() += A_[k].transpose().lazyProduct(pis(k + 1));
+      a_tmul_add(k, pis(k + 1), r);
     } else if (nt_ > 0) {
       r.noalias() += C_.transpose().lazyProduct(tnu_);
     }
@@ -637,11 +695,13 @@ void MpcQpSolver<NX, NU>::compute_residuals() {
     rd = std::max(rd, r.template lpNorm<Eigen::Infinity>());
   }
   for (int k = 0; k < n_; ++k) {
+    auto h = seg_u(hu_, k);
+    h.noalias() = R_[k].lazyProduct(us(k));
+    h.noalias() += S_[k].lazyProduct(xs(k));
+    h += r_[k];
     auto r = seg_u(ru_, k);
-    r.noalias() = R_[k].lazyProduct(us(k));
-    r.noalias() += S_[k].lazyProduct(xs(k));
-    r += r_[k];
-    r.noalias() += B_[k].transpose().lazyProduct(pis(k + 1));
+    r = h;
+    b_tmul_add(k, pis(k + 1), r);
     r -= seg_u(bu_.g, k);
     rd = std::max(rd, r.template lpNorm<Eigen::Infinity>());
   }
@@ -701,19 +761,10 @@ void MpcQpSolver<NX, NU>::barrier_terms(bool corrector, double sigma_mu) {
   };
   rows(bx_, (n_ + 1) * nx_);
   rows(bu_, n_ * nu_);
-  // Newton gradient g = H z + q_lin + barrier contribution.
-  for (int k = 1; k <= n_; ++k) {
-    auto g = seg_x(gx_, k);
-    g.noalias() = Q_[k].lazyProduct(xs(k));
-    g += q_[k] + seg_x(bx_.g, k);
-    if (k < n_) g.noalias() += S_[k].transpose().lazyProduct(us(k));
-  }
-  for (int k = 0; k < n_; ++k) {
-    auto g = seg_u(gu_, k);
-    g.noalias() = R_[k].lazyProduct(us(k));
-    g.noalias() += S_[k].lazyProduct(xs(k));
-    g += r_[k] + seg_u(bu_.g, k);
-  }
+  // Newton gradient g = H z + q_lin (of compute_residuals) + barrier part.
+  const int ex = (n_ + 1) * nx_, eu = n_ * nu_;
+  gx_.segment(nx_, ex - nx_) = hx_.segment(nx_, ex - nx_) + bx_.g.segment(nx_, ex - nx_);
+  gu_.head(eu) = hu_.head(eu) + bu_.g.head(eu);
 }
 
 // ---- Riccati factorisation ------------------------------------------------------
@@ -750,20 +801,17 @@ bool MpcQpSolver<NX, NU>::factorize() {
     }
     Re_.diagonal() += seg_u(bu_.D, k);
     Re_.diagonal().array() +=
-        reg_boost_ > 1.0 ? std::max(options_.regularization,
-                                    reg_boost_ * 1e-16 * (1.0 + Re_.diagonal().cwiseAbs().maxCoeff()))
-                         : options_.regularization;
+        reg_boost_ > 1.0
+            ? std::max(options_.regularization,
+                       reg_boost_ * 1e-16 * (1.0 + Re_.diagonal().cwiseAbs().maxCoeff()))
+            : options_.regularization;
     Re_llt_[k].compute(Re_);
     if (Re_llt_[k].info() != Eigen::Success) return false;
+    K_[k] = -Ge_;
     if constexpr (kSmallNu) {
-      // Square-root form: Ge <- Yg = L^{-1} Ge, K = -L^{-T} Yg, and below
-      // P -= Yg' Yg, G += Yw' Yw, W -= Yg' Yw with Yw = L^{-1} B'W: each
-      // Schur complement is one symmetric product of half-solved factors.
-      chol_forward(Re_llt_[k].matrixLLT(), Ge_);
-      K_[k] = -Ge_;
-      chol_backward(Re_llt_[k].matrixLLT(), K_[k]);
+      // Small fixed NU: Cholesky solves by row operations (chol_solve).
+      chol_solve(Re_llt_[k].matrixLLT(), K_[k]);
     } else {
-      K_[k] = -Ge_;
       Re_llt_[k].solveInPlace(K_[k]);
     }
     if (nt_ > 0) {
@@ -778,12 +826,12 @@ bool MpcQpSolver<NX, NU>::factorize() {
       }
       RBW_ = BW_;
       if constexpr (kSmallNu) {
-        chol_forward(Re_llt_[k].matrixLLT(), RBW_);
-        G_.noalias() += RBW_.transpose().lazyProduct(RBW_);
+        chol_solve(Re_llt_[k].matrixLLT(), RBW_);
       } else {
         Re_llt_[k].solveInPlace(RBW_);
-        G_.noalias() += BW_.transpose().lazyProduct(RBW_);
       }
+      Mk_[k] = -RBW_;
+      G_.noalias() += BW_.transpose().lazyProduct(RBW_);
       if (k >= 1) {
         if (sp) {
           PA_.setZero();  // W' A
@@ -792,14 +840,8 @@ bool MpcQpSolver<NX, NU>::factorize() {
         } else {
           Wk_[k].noalias() = A_[k].transpose().lazyProduct(Wk_[k + 1]);
         }
-        if constexpr (kSmallNu) {
-          Wk_[k].noalias() -= Ge_.transpose().lazyProduct(RBW_);
-        } else {
-          Wk_[k].noalias() += K_[k].transpose().lazyProduct(BW_);
-        }
+        Wk_[k].noalias() += K_[k].transpose().lazyProduct(BW_);
       }
-      if constexpr (kSmallNu) chol_backward(Re_llt_[k].matrixLLT(), RBW_);
-      Mk_[k] = -RBW_;
     }
     if (k >= 1) {
       MatXX& Pk = P_[k];
@@ -814,11 +856,7 @@ bool MpcQpSolver<NX, NU>::factorize() {
         AtP_.noalias() = A_[k].transpose().lazyProduct(P);
         Pk.noalias() += AtP_.lazyProduct(A_[k]);
       }
-      if constexpr (kSmallNu) {
-        Pk.noalias() -= Ge_.transpose().lazyProduct(Ge_);
-      } else {
-        Pk.noalias() += Ge_.transpose().lazyProduct(K_[k]);
-      }
+      Pk.noalias() += Ge_.transpose().lazyProduct(K_[k]);
       Pk.diagonal() += seg_x(bx_.D, k);
       He_ = Pk.transpose();
       Pk = 0.5 * (Pk + He_);
@@ -861,8 +899,8 @@ void MpcQpSolver<NX, NU>::forward_pass(bool with_nu) {
     if (with_nu) du.noalias() += Mk_[k].lazyProduct(dnu_);
     auto dxn = seg_x(dx_, k + 1);
     dxn = seg_x(rdyn_, k);
-    dxn.noalias() += A_[k].lazyProduct(seg_x(dx_, k));
-    dxn.noalias() += B_[k].lazyProduct(du);
+    a_mul_add(k, seg_x(dx_, k), dxn);
+    b_mul_add(k, du, dxn);
   }
 }
 
@@ -884,7 +922,7 @@ void MpcQpSolver<NX, NU>::solve_newton() {
     tx_ = seg_x(pvec_, k + 1);
     tx_.noalias() += P_[k + 1].lazyProduct(seg_x(rdyn_, k));
     tu_ = seg_u(gu_, k);
-    tu_.noalias() += B_[k].transpose().lazyProduct(tx_);
+    b_tmul_add(k, tx_, tu_);
     auto kk = seg_u(kvec_, k);
     kk = -tu_;
     if constexpr (kSmallNu) {
@@ -895,7 +933,7 @@ void MpcQpSolver<NX, NU>::solve_newton() {
     if (k >= 1) {
       auto p = seg_x(pvec_, k);
       p = seg_x(gx_, k);
-      p.noalias() += A_[k].transpose().lazyProduct(tx_);
+      a_tmul_add(k, tx_, p);
       p.noalias() += K_[k].transpose().lazyProduct(tu_);
     }
   }
@@ -1105,6 +1143,7 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
   const int m = std::max(1, complementarity_count());
   const double tau = options_.fraction_to_boundary;
   double rp_hist[64];
+  int short_steps = 0;
   for (int it = 0;; ++it) {
     compute_residuals();
     const double gap = complementarity_sum();
@@ -1180,6 +1219,18 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
                  summary_.primal_residual, summary_.dual_residual, gap, a_aff, sigma, alpha, ymax);
 #endif
     take_step(alpha);
+    // A warm start that is blocked (the shifted point sits on the boundary
+    // far from the new solution: a step below 1e-2) restarts once from the
+    // cold point rather than creeping along the boundary (measured on the
+    // tracking-thesis-N150-P10 run: median warm solve 1.97 ms without, 1.74
+    // ms with; its shifted multipliers reach 5e3 and the first steps 1e-4).
+    short_steps = alpha < 1e-2 ? short_steps + 1 : 0;
+    if (summary_.warm_started && options_.warm_restart && short_steps >= 1) {
+      initialize(-1);
+      if (options_.newton_initial_point) newton_initial_point();
+      summary_.warm_started = true;
+      short_steps = -1000;  // once per solve
+    }
   }
 }
 

@@ -586,6 +586,56 @@ TEST(MpcQp, WarmStartGivesTheColdSolution) {
     EXPECT_LE((VectorXd(s.input(k)) - u_warm[k]).lpNorm<Eigen::Infinity>(), 1e-6);
 }
 
+TEST(MpcQp, BothColdStartsReachTheSameOptimum) {
+  // The projected Newton start (default) and the plain start (u = 0, x
+  // simulated) are two independent paths to one strictly convex optimum.
+  for (unsigned seed = 1; seed <= 6; ++seed) {
+    Mpc p = random_mpc(15, 4, 2, seed % 2 == 0 ? 2 : 0, 313u * seed, true, seed % 3 == 0);
+    MpcQpOptions opt;
+    opt.presolve_check = false;
+    MpcQpSolverX a, b;
+    load(p, a, opt);
+    opt.newton_initial_point = false;
+    load(p, b, opt);
+    const auto& sa = a.solve();
+    const auto& sb = b.solve();
+    ASSERT_EQ(sa.status, SolveStatus::kSolved) << "seed " << seed << ": " << sa.BriefReport();
+    ASSERT_EQ(sb.status, SolveStatus::kSolved) << "seed " << seed << ": " << sb.BriefReport();
+    EXPECT_NEAR(sa.objective, sb.objective, 1e-7 * (1.0 + std::abs(sb.objective)));
+    for (int k = 0; k < p.N; ++k)
+      EXPECT_LE((VectorXd(a.input(k)) - VectorXd(b.input(k))).lpNorm<Eigen::Infinity>(), 1e-5)
+          << "seed " << seed << " stage " << k;
+    expect_kkt(p, a, 1e-7);
+  }
+}
+
+TEST(MpcQp, BlockedWarmStartRestartsAndSolves) {
+  // A warm start from a solution shifted onto a very different problem (x0
+  // moved far, every slack of the old point near zero) must still end at the
+  // cold optimum, with or without the restart rule.
+  Mpc p = random_mpc(20, 4, 2, 0, 4242, true);
+  MpcQpOptions opt;
+  opt.presolve_check = false;
+  int solved = 0;
+  for (bool restart : {true, false}) {
+    opt.warm_restart = restart;
+    MpcQpSolverX s;
+    load(p, s, opt);
+    ASSERT_EQ(s.solve().status, SolveStatus::kSolved);
+    s.set_initial_state(-p.x0);
+    const auto& w = s.solve(1);
+    ASSERT_TRUE(w.status == SolveStatus::kSolved || w.status == SolveStatus::kPrimalInfeasible)
+        << w.BriefReport();
+    if (w.status != SolveStatus::kSolved) continue;
+    ++solved;
+    const double f_warm = w.objective;
+    ASSERT_EQ(s.solve().status, SolveStatus::kSolved);
+    EXPECT_NEAR(s.summary().objective, f_warm, 1e-7 * (1.0 + std::abs(f_warm)))
+        << "restart " << restart;
+  }
+  EXPECT_EQ(solved, 2);
+}
+
 TEST(MpcQp, ShrinkingHorizonSolvesTheShorterProblem) {
   // A workspace set up for N = 12 solving its first 8 stages equals a
   // workspace set up for N = 8 (the terminal row moves to stage 8).
@@ -696,6 +746,11 @@ TEST(MpcQp, InvalidInputThrowsInputErrorNamingTheField) {
     FAIL();
   } catch (const quadgnc::InputError& e) {
     EXPECT_EQ(e.field(), "MpcQpOptions.fraction_to_boundary");
+  }
+  for (double MpcQpOptions::*field : {&MpcQpOptions::projection_floor, &MpcQpOptions::warm_floor}) {
+    MpcQpOptions bad;
+    bad.*field = 0.0;
+    EXPECT_FALSE(bad.validate().empty());
   }
   EXPECT_TRUE(MpcQpOptions{}.validate().empty());
   EXPECT_THROW((MpcQpSolver<3, 1>{}.setup({.horizon = 3, .nx = 2, .nu = 1})), quadgnc::InputError);

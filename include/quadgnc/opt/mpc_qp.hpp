@@ -35,7 +35,15 @@
 // dnu, and one forward pass with k_k + M_k dnu (plus one per refinement step
 // when G is ill-conditioned); the costates are P_k dx_k + p_k + W_k dnu.
 // Box rows are kept as a compact list of the finite bound sides (built per
-// solve), so a bound at +-infinity costs nothing per iteration.
+// solve), so a bound at +-infinity costs nothing per iteration; products with
+// a sparse A_k, B_k (at most half dense) run over their nonzeros.
+//
+// Starting points: a cold solve takes one affine Newton step from u = 0 in
+// full (dynamics and terminal rows then hold exactly) and floors each bound
+// row's slack and multiplier at projection_floor (Mehrotra's idea per row):
+// tbvp-thesis-N150 17 -> 14 iterations, tracking-thesis-N150-P10 16 -> 11. A
+// warm solve shifts the previous primal-dual iterate (floors warm_floor) and,
+// if its first step is blocked (< 1e-2), restarts once from the cold point.
 //
 // Real-time use: setup() sizes every buffer (allocates); the set_*() updates
 // and solve() allocate nothing. The horizon can be shortened per solve
@@ -81,9 +89,11 @@ struct MpcQpOptions {
   double fraction_to_boundary = 0.995;  ///< step stays this fraction inside the cone.
   double regularization = 1e-11;        ///< added to the diagonal of each Re_k (singular R).
   double initial_slack = 0.1;           ///< cold start: minimum slack and multiplier value.
-  bool presolve_check = true;          ///< interval propagation for infeasibility before iterating.
-  bool newton_initial_point = true;    ///< cold start from one projected Newton step.
-  double projection_floor = 1.0;       ///< least slack / multiplier after that projection.
+  bool presolve_check = true;        ///< interval propagation for infeasibility before iterating.
+  bool newton_initial_point = true;  ///< cold start from one projected Newton step.
+  double projection_floor = 1.0;     ///< least slack / multiplier after that projection.
+  double warm_floor = 1e-5;          ///< warm start: least slack / multiplier of the shifted point.
+  bool warm_restart = true;          ///< a blocked warm start (a step < 1e-2) restarts cold.
   double divergence_threshold = 1e10;  ///< |multiplier| or |iterate| deemed divergent.
 
   /// Empty when valid, otherwise "field: reason".
@@ -231,6 +241,15 @@ class MpcQpSolver {
   };
 
   void check_stage(int k, int last, const char* field) const;
+  // y += A_k x, A_k' x, B_k x, B_k' x (over the nonzeros on a sparse stage).
+  template <typename X, typename Y>
+  void a_mul_add(int k, const X& x, Y& y) const;
+  template <typename X, typename Y>
+  void a_tmul_add(int k, const X& x, Y& y) const;
+  template <typename X, typename Y>
+  void b_mul_add(int k, const X& x, Y& y) const;
+  template <typename X, typename Y>
+  void b_tmul_add(int k, const X& x, Y& y) const;
   void validate_data() const;
   bool presolve_infeasible();
   void initialize(int warm_shift);
@@ -295,6 +314,7 @@ class MpcQpSolver {
   std::vector<Eigen::LLT<MatUU>> Re_llt_;
   Eigen::VectorXd pvec_, kvec_;  // linear Riccati terms (flat)
   Eigen::VectorXd gx_, gu_;      // Newton gradient (flat)
+  Eigen::VectorXd hx_, hu_;      // cost gradient H z + q_lin (flat, compute_residuals)
   MatUX BW_, RBW_;
   // Terminal sensitivities stored by the factorisation: d p_k / d nu = W_k
   // (k = 1..N) and d k_k / d nu = M_k = -Re_k^{-1} B_k' W_{k+1}, so the
