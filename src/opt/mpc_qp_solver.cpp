@@ -471,41 +471,47 @@ double MpcQpSolver<NX, NU>::objective() const {
 }
 
 // ---- products with A_k, B_k (sparse stages use the nonzero lists) -----------
+namespace {
+// y += M x (or M' x): over the nonzeros when the stage is sparse, else dense.
+template <bool Transposed, typename NzT, typename Mat, typename X, typename Y>
+void stage_mul_add(bool sparse, const NzT* nz, int cnt, const Mat& M, const X& x, Y& y) {
+  if (sparse) {
+    if constexpr (Transposed) {
+      nz_tmul_add(nz, cnt, x, y);
+    } else {
+      nz_mul_add(nz, cnt, x, y);
+    }
+  } else if constexpr (Transposed) {
+    y.noalias() += M.transpose().lazyProduct(x);
+  } else {
+    y.noalias() += M.lazyProduct(x);
+  }
+}
+}  // namespace
+
 template <int NX, int NU>
 template <typename X, typename Y>
 void MpcQpSolver<NX, NU>::a_mul_add(int k, const X& x, Y& y) const {
-  if (sparse_[k]) {
-    nz_mul_add(a_nz_.data() + static_cast<std::size_t>(k) * nx_ * nx_, a_cnt_[k], x, y);
-  } else {
-    y.noalias() += A_[k].lazyProduct(x);
-  }
+  stage_mul_add<false>(sparse_[k] != 0, a_nz_.data() + static_cast<std::size_t>(k) * nx_ * nx_,
+                       a_cnt_[k], A_[k], x, y);
 }
 template <int NX, int NU>
 template <typename X, typename Y>
 void MpcQpSolver<NX, NU>::a_tmul_add(int k, const X& x, Y& y) const {
-  if (sparse_[k]) {
-    nz_tmul_add(a_nz_.data() + static_cast<std::size_t>(k) * nx_ * nx_, a_cnt_[k], x, y);
-  } else {
-    y.noalias() += A_[k].transpose().lazyProduct(x);
-  }
+  stage_mul_add<true>(sparse_[k] != 0, a_nz_.data() + static_cast<std::size_t>(k) * nx_ * nx_,
+                      a_cnt_[k], A_[k], x, y);
 }
 template <int NX, int NU>
 template <typename X, typename Y>
 void MpcQpSolver<NX, NU>::b_mul_add(int k, const X& x, Y& y) const {
-  if (sparse_[k]) {
-    nz_mul_add(b_nz_.data() + static_cast<std::size_t>(k) * nx_ * nu_, b_cnt_[k], x, y);
-  } else {
-    y.noalias() += B_[k].lazyProduct(x);
-  }
+  stage_mul_add<false>(sparse_[k] != 0, b_nz_.data() + static_cast<std::size_t>(k) * nx_ * nu_,
+                       b_cnt_[k], B_[k], x, y);
 }
 template <int NX, int NU>
 template <typename X, typename Y>
 void MpcQpSolver<NX, NU>::b_tmul_add(int k, const X& x, Y& y) const {
-  if (sparse_[k]) {
-    nz_tmul_add(b_nz_.data() + static_cast<std::size_t>(k) * nx_ * nu_, b_cnt_[k], x, y);
-  } else {
-    y.noalias() += B_[k].transpose().lazyProduct(x);
-  }
+  stage_mul_add<true>(sparse_[k] != 0, b_nz_.data() + static_cast<std::size_t>(k) * nx_ * nu_,
+                      b_cnt_[k], B_[k], x, y);
 }
 
 // ---- presolve: interval propagation of the reachable box --------------------
