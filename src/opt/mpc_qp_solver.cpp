@@ -775,7 +775,7 @@ void MpcQpSolver<NX, NU>::barrier_terms(bool corrector, double sigma_mu) {
 
 // ---- Riccati factorisation ------------------------------------------------------
 template <int NX, int NU>
-bool MpcQpSolver<NX, NU>::factorize() {
+bool MpcQpSolver<NX, NU>::factorize(bool boosted) {
   constexpr bool kSmallNu = NU != Eigen::Dynamic && NU <= 4;
   P_[n_] = Q_[n_];
   P_[n_].diagonal() += seg_x(bx_.D, n_);
@@ -806,11 +806,10 @@ bool MpcQpSolver<NX, NU>::factorize() {
       Ge_.noalias() += BtP_.lazyProduct(A_[k]);
     }
     Re_.diagonal() += seg_u(bu_.D, k);
-    Re_.diagonal().array() +=
-        reg_boost_ > 1.0
-            ? std::max(options_.regularization,
-                       reg_boost_ * 1e-16 * (1.0 + Re_.diagonal().cwiseAbs().maxCoeff()))
-            : options_.regularization;
+    Re_.diagonal().array() += boosted
+                                  ? std::max(options_.regularization,
+                                             1e-12 * (1.0 + Re_.diagonal().cwiseAbs().maxCoeff()))
+                                  : options_.regularization;
     Re_llt_[k].compute(Re_);
     if (Re_llt_[k].info() != Eigen::Success) return false;
     K_[k] = -Ge_;
@@ -869,7 +868,7 @@ bool MpcQpSolver<NX, NU>::factorize() {
     }
   }
   if (nt_ > 0) {
-    const double reg = reg_boost_ * 1e-13 * (1.0 + G_.diagonal().cwiseAbs().maxCoeff());
+    const double reg = (boosted ? 1e-9 : 1e-13) * (1.0 + G_.diagonal().cwiseAbs().maxCoeff());
     G_.diagonal().array() += reg;
     for (int i = nt_; i < nx_; ++i) G_(i, i) = 1.0;  // padded rows: nu_i = 0
     G_llt_.compute(G_);
@@ -885,12 +884,7 @@ bool MpcQpSolver<NX, NU>::factorize_robust() {
   // rounding; one retry with a regularisation relative to the largest
   // diagonal (1e-12 of it for Re_k, 1e-9 for G) keeps the iteration going at
   // a small cost in accuracy of that Newton step.
-  reg_boost_ = 1.0;
-  if (factorize()) return true;
-  reg_boost_ = 1e4;
-  const bool ok = factorize();
-  reg_boost_ = 1.0;
-  return ok;
+  return factorize(false) || factorize(true);
 }
 
 // ---- Newton step for the current right-hand side ----------------------------
@@ -1040,12 +1034,17 @@ void MpcQpSolver<NX, NU>::clear_affine_products() {
 }
 
 template <int NX, int NU>
-void MpcQpSolver<NX, NU>::take_step(double a) {
+void MpcQpSolver<NX, NU>::take_primal_step(double a) {
   const int ex = (n_ + 1) * nx_, eu = n_ * nu_;
   x_.head(ex) += a * dx_.head(ex);
   u_.head(eu) += a * du_.head(eu);
   pi_.segment(nx_, n_ * nx_) += a * (pip_.segment(nx_, n_ * nx_) - pi_.segment(nx_, n_ * nx_));
   if (nt_ > 0) tnu_ += a * (nup_ - tnu_);
+}
+
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::take_step(double a) {
+  take_primal_step(a);
   for (Boxes* B : {&bx_, &bu_}) {
     const int m = B->m, nh = B->nh;
     B->t.head(m) += a * B->dt.head(m);
@@ -1057,7 +1056,7 @@ void MpcQpSolver<NX, NU>::take_step(double a) {
 
 // ---- cold start: one Newton projection ------------------------------------------
 template <int NX, int NU>
-bool MpcQpSolver<NX, NU>::newton_initial_point() {
+void MpcQpSolver<NX, NU>::newton_initial_point() {
   // The default point (u clamped to 0, x simulated, slacks and multipliers
   // s0) is far from the terminal rows and from the multipliers' scale, and
   // the first IPM steps are short (tbvp-thesis-N150: five steps of 0.02-0.45).
@@ -1068,14 +1067,10 @@ bool MpcQpSolver<NX, NU>::newton_initial_point() {
   // 17 16 16 12 13 11 without, 14 13 11 12 13 11 with.
   compute_residuals();
   barrier_terms(false, 0.0);
-  if (!factorize_robust()) return false;
+  if (!factorize_robust()) return;  // keeps the default point (the loop then reports)
   solve_newton();
   recover_bound_steps(false, 0.0);
-  const int ex = (n_ + 1) * nx_, eu = n_ * nu_;
-  x_.head(ex) += dx_.head(ex);
-  u_.head(eu) += du_.head(eu);
-  pi_.segment(nx_, n_ * nx_) = pip_.segment(nx_, n_ * nx_);
-  if (nt_ > 0) tnu_ = nup_;
+  take_primal_step(1.0);
   // Each hard row keeps its new slack and multiplier, floored per row (a
   // global Mehrotra shift lets one row that the step violates inflate every
   // row: measured 16 iterations on tbvp-thesis-N150 against 14 per row).
@@ -1086,7 +1081,12 @@ bool MpcQpSolver<NX, NU>::newton_initial_point() {
       B->l(j) = std::max(B->l(j) + B->dl(j), fl);
     }
   }
-  return true;
+}
+
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::start_point(int warm_shift) {
+  initialize(warm_shift);
+  if (!summary_.warm_started && options_.newton_initial_point) newton_initial_point();
 }
 
 // ---- main loop -----------------------------------------------------------------
@@ -1143,13 +1143,11 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
       if (k < n_) term_penalty_ = std::max(term_penalty_, R_[k].diagonal().cwiseAbs().maxCoeff());
     }
   }
-  initialize(warm_shift);
-  // A failed projection leaves the default point (the loop then reports).
-  if (!summary_.warm_started && options_.newton_initial_point) newton_initial_point();
+  start_point(warm_shift);
   const int m = std::max(1, complementarity_count());
   const double tau = options_.fraction_to_boundary;
   double rp_hist[64];
-  int short_steps = 0;
+  bool restarted = false;
   for (int it = 0;; ++it) {
     compute_residuals();
     const double gap = complementarity_sum();
@@ -1230,12 +1228,10 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
     // cold point rather than creeping along the boundary (measured on the
     // tracking-thesis-N150-P10 run: median warm solve 1.97 ms without, 1.74
     // ms with; its shifted multipliers reach 5e3 and the first steps 1e-4).
-    short_steps = alpha < 1e-2 ? short_steps + 1 : 0;
-    if (summary_.warm_started && options_.warm_restart && short_steps >= 1) {
-      initialize(-1);
-      if (options_.newton_initial_point) newton_initial_point();
+    if (summary_.warm_started && options_.warm_restart && !restarted && alpha < 1e-2) {
+      start_point(-1);
       summary_.warm_started = true;
-      short_steps = -1000;  // once per solve
+      restarted = true;
     }
   }
 }

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "quadgnc/flight/flight.hpp"
+#include "thesis_configs.hpp"
 
 namespace quadgnc::flight {
 namespace {
@@ -19,28 +20,14 @@ constexpr double kWind_N = 0.5;
 constexpr double kMassError = 0.1;
 
 FlightConfig hover_wind(bool emc) {
-  FlightConfig c;
-  c.name = "hover-wind";
-  c.simulation.duration_s = 20.0;
-  c.initial.position_m = Eigen::Vector3d(1.0, -2.0, 3.0);
-  c.target.given = true;
-  c.target.position_m = c.initial.position_m;
-  c.target.departure_time_s = 100.0;  // never departs: holds the target
-  c.guidance.method = GuidanceMethod::kPolynomial;
+  FlightConfig c = testing::hold_hover("hover-wind", Eigen::Vector3d(1.0, -2.0, 3.0), 20.0);
   c.disturbances.constant_force_local_N = Eigen::Vector3d(kWind_N, 0.0, 0.0);
   c.model_errors.mass_error = kMassError;
   c.control.emc.enabled = emc;
   return c;
 }
 
-/// Largest |p - target| over the samples with t >= t0 (steady state).
-double steady_error(const FlightResult& r, double t0) {
-  double worst = 0.0;
-  for (const auto& s : r.samples) {
-    if (s.t_s >= t0) worst = std::max(worst, (s.p_local - r.target_m).norm());
-  }
-  return worst;
-}
+using testing::worst_error_after;
 
 TEST(EmcFlight, HoverWithWindAndMassErrorOnVersusOff) {
   const FlightResult on = fly(hover_wind(true));
@@ -50,8 +37,8 @@ TEST(EmcFlight, HoverWithWindAndMassErrorOnVersusOff) {
   EXPECT_TRUE(on.summary.disturbance_estimation);
   EXPECT_FALSE(off.summary.disturbance_estimation);
 
-  const double e_on = steady_error(on, 12.0);
-  const double e_off = steady_error(off, 12.0);
+  const double e_on = worst_error_after(on, 12.0);
+  const double e_off = worst_error_after(off, 12.0);
   // PD alone, steady state (nominal m, true m_t = 1.1 m, Kp = wn^2 = 1.44):
   // vertical m (g + Kp e_z) = m_t g  -> e_z = 0.1 g / Kp = 0.681 m;
   // horizontal m Kp e_x = F           -> e_x = F / (m Kp)  = 0.233 m.
@@ -78,7 +65,7 @@ TEST(EmcFlight, EstimatorIsDesignedForThePhysicsStep) {
     FlightConfig c = hover_wind(true);
     c.simulation.physics_rate_hz = rate;
     const FlightResult r = fly(c);
-    EXPECT_LT(steady_error(r, 12.0), 0.03) << rate << " Hz";
+    EXPECT_LT(worst_error_after(r, 12.0), 0.03) << rate << " Hz";
   }
 }
 

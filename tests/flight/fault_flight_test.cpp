@@ -8,29 +8,16 @@
 
 #include "quadgnc/error.hpp"
 #include "quadgnc/flight/flight.hpp"
+#include "thesis_configs.hpp"
 
 namespace quadgnc::flight {
 namespace {
 
 FlightConfig hover(double duration_s = 16.0) {
-  FlightConfig c;
-  c.name = "hover-fault";
-  c.simulation.duration_s = duration_s;
-  c.initial.position_m = Eigen::Vector3d(0.0, 0.0, 3.0);
-  c.target.given = true;
-  c.target.position_m = c.initial.position_m;
-  c.target.departure_time_s = 100.0;  // never departs: holds the target
-  c.guidance.method = GuidanceMethod::kPolynomial;
-  return c;
+  return testing::hold_hover("hover-fault", Eigen::Vector3d(0.0, 0.0, 3.0), duration_s);
 }
 
-double worst_error_after(const FlightResult& r, double t0) {
-  double worst = 0.0;
-  for (const auto& s : r.samples) {
-    if (s.t_s >= t0) worst = std::max(worst, (s.p_local - r.target_m).norm());
-  }
-  return worst;
-}
+using testing::worst_error_after;
 
 TEST(FaultFlight, RotorAtSeventyPercentIsRejected) {
   FlightConfig c = hover();

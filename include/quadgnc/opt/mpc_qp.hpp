@@ -253,10 +253,11 @@ class MpcQpSolver {
   void validate_data() const;
   bool presolve_infeasible();
   void initialize(int warm_shift);
-  bool newton_initial_point();
+  void newton_initial_point();
+  void start_point(int warm_shift);  // initialize, then the projection on a cold start
   void compute_residuals();
   void barrier_terms(bool corrector, double sigma_mu);
-  bool factorize();
+  bool factorize(bool boosted);  // boosted: regularisation relative to the diagonal
   bool factorize_robust();
   void solve_newton();
   void forward_pass(bool with_nu);
@@ -264,6 +265,7 @@ class MpcQpSolver {
   void store_affine_products();
   void clear_affine_products();
   double trial_gap(double alpha) const;
+  void take_primal_step(double alpha);  // x, u, costates, terminal multiplier
   void take_step(double alpha);
   double complementarity_sum() const;
   int complementarity_count() const;
@@ -333,7 +335,6 @@ class MpcQpSolver {
   InputVec tu_;
   double lin_scale_ = 1.0;
   double term_penalty_ = 0.0;
-  double reg_boost_ = 1.0;  // regularisation multiplier (factorize_robust)
 };
 
 extern template class MpcQpSolver<3, 1>;
