@@ -206,26 +206,26 @@ double InsEkf::gps_inflation(const Eigen::Matrix<double, M, kErrorStates>& H, do
   return alpha;
 }
 
+bool InsEkf::correct_gps_xy(Correction kind, int age, int first_state,
+                            const Eigen::Vector2d& innovation, double std_dev, double k_max) {
+  Eigen::Matrix<double, 2, kErrorStates> H = Eigen::Matrix<double, 2, kErrorStates>::Zero();
+  H(0, first_state) = 1.0;
+  H(1, first_state + 1) = 1.0;
+  const double r0 = std_dev * std_dev;
+  const double r = gps_inflation<2>(H, r0, k_max) * r0;
+  return update<2>(kind, age, H, innovation, Eigen::Matrix2d::Identity() * r, prm_.gate_chi2_2dof);
+}
+
 bool InsEkf::correct_gps_position(double t, const Eigen::Vector2d& p_xy) {
   const int age = age_index(t);
-  Eigen::Matrix<double, 2, kErrorStates> H = Eigen::Matrix<double, 2, kErrorStates>::Zero();
-  H(0, 0) = 1.0;
-  H(1, 1) = 1.0;
-  const double r0 = prm_.gps_position_std_m * prm_.gps_position_std_m;
-  const double r = gps_inflation<2>(H, r0, prm_.gps_max_position_gain) * r0;
-  return update<2>(Correction::kGpsPosition, age, H, p_xy - snapshot(age).p.head<2>(),
-                   Eigen::Matrix2d::Identity() * r, prm_.gate_chi2_2dof);
+  return correct_gps_xy(Correction::kGpsPosition, age, 0, p_xy - snapshot(age).p.head<2>(),
+                        prm_.gps_position_std_m, prm_.gps_max_position_gain);
 }
 
 bool InsEkf::correct_gps_velocity(double t, const Eigen::Vector2d& v_xy) {
   const int age = age_index(t);
-  Eigen::Matrix<double, 2, kErrorStates> H = Eigen::Matrix<double, 2, kErrorStates>::Zero();
-  H(0, 3) = 1.0;
-  H(1, 4) = 1.0;
-  const double r0 = prm_.gps_velocity_std_mps * prm_.gps_velocity_std_mps;
-  const double r = gps_inflation<2>(H, r0, prm_.gps_max_velocity_gain) * r0;
-  return update<2>(Correction::kGpsVelocity, age, H, v_xy - snapshot(age).v.head<2>(),
-                   Eigen::Matrix2d::Identity() * r, prm_.gate_chi2_2dof);
+  return correct_gps_xy(Correction::kGpsVelocity, age, 3, v_xy - snapshot(age).v.head<2>(),
+                        prm_.gps_velocity_std_mps, prm_.gps_max_velocity_gain);
 }
 
 bool InsEkf::correct_gps_altitude(double t, double z) {

@@ -172,6 +172,10 @@ class InsEkf {
               const Eigen::Matrix<double, M, 1>& y, const Eigen::Matrix<double, M, M>& R,
               double gate);
   void inject(const Vector15d& dx, int age) noexcept;
+  /// Horizontal GPS row pair on error states first_state, first_state + 1
+  /// (position 0, velocity 3), gain-capped at k_max.
+  bool correct_gps_xy(Correction kind, int age, int first_state, const Eigen::Vector2d& innovation,
+                      double std_dev, double k_max);
   /// Factor alpha >= 1 on a GPS noise variance r for the gain cap.
   template <int M>
   double gps_inflation(const Eigen::Matrix<double, M, kErrorStates>& H, double r,
