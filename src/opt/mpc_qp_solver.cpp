@@ -71,6 +71,7 @@ std::string MpcQpOptions::validate() const {
   if (!positive(tol_primal)) return "tol_primal: must be positive and finite";
   if (!positive(tol_dual)) return "tol_dual: must be positive and finite";
   if (!positive(tol_gap)) return "tol_gap: must be positive and finite";
+  if (!positive(tol_gap_abs)) return "tol_gap_abs: must be positive and finite";
   if (!(fraction_to_boundary > 0.0 && fraction_to_boundary < 1.0))
     return "fraction_to_boundary: must be in (0, 1)";
   if (!std::isfinite(regularization) || regularization < 0.0)
@@ -134,6 +135,16 @@ template <typename MatL, typename MatX>
 void chol_solve(const MatL& L, MatX& X) {
   chol_forward(L, X);
   chol_backward(L, X);
+}
+// C += X' Y for X, Y of nu x nx (nu small). X' is formed once (Xt, nx x nu)
+// so the product runs as nu column updates of length nx, which vectorise;
+// Eigen's lazy product of a transposed nu x nx matrix computes nx^2 strided
+// dot products of length nu instead (14 % of a tbvp-thesis-N150 solve).
+template <typename MatC, typename MatX, typename MatY, typename MatXt>
+void add_tprod(MatC& C, const MatX& X, const MatY& Y, MatXt& Xt) {
+  Xt = X.transpose();
+  for (Eigen::Index j = 0; j < C.cols(); ++j)
+    for (Eigen::Index l = 0; l < X.rows(); ++l) C.col(j) += Xt.col(l) * Y(l, j);
 }
 }  // namespace
 
@@ -209,6 +220,7 @@ void MpcQpSolver<NX, NU>::setup(const MpcQpDims& dims, const MpcQpOptions& optio
   Yt_ = MatXX::Zero(nx_, nx_);
   Wt_ = MatXX::Zero(nx_, nx_);
   PB_ = MatXU::Zero(nx_, nu_);
+  XtU_ = MatXU::Zero(nx_, nu_);
   WtB_ = MatXU::Zero(nx_, nu_);
   c_.assign(N, StateVec::Zero(nx_));
   Q_.assign(N + 1, MatXX::Zero(nx_, nx_));
@@ -262,6 +274,7 @@ void MpcQpSolver<NX, NU>::setup(const MpcQpDims& dims, const MpcQpOptions& optio
   tx_ = StateVec::Zero(nx_);
   tx2_ = StateVec::Zero(nx_);
   tu_ = InputVec::Zero(nu_);
+  products_.setZero(2 * ((N + 1) * nx_ + N * nu_));
   has_solution_ = false;
   prev_n_ = n_;
   summary_ = MpcQpSummary{};
@@ -836,7 +849,7 @@ bool MpcQpSolver<NX, NU>::factorize(bool boosted) {
         Re_llt_[k].solveInPlace(RBW_);
       }
       Mk_[k] = -RBW_;
-      G_.noalias() += BW_.transpose().lazyProduct(RBW_);
+      add_tprod(G_, BW_, RBW_, XtU_);
       if (k >= 1) {
         if (sp) {
           PA_.setZero();  // W' A
@@ -845,7 +858,7 @@ bool MpcQpSolver<NX, NU>::factorize(bool boosted) {
         } else {
           Wk_[k].noalias() = A_[k].transpose().lazyProduct(Wk_[k + 1]);
         }
-        Wk_[k].noalias() += K_[k].transpose().lazyProduct(BW_);
+        add_tprod(Wk_[k], K_[k], BW_, XtU_);
       }
     }
     if (k >= 1) {
@@ -861,7 +874,7 @@ bool MpcQpSolver<NX, NU>::factorize(bool boosted) {
         AtP_.noalias() = A_[k].transpose().lazyProduct(P);
         Pk.noalias() += AtP_.lazyProduct(A_[k]);
       }
-      Pk.noalias() += Ge_.transpose().lazyProduct(K_[k]);
+      add_tprod(Pk, Ge_, K_[k], XtU_);
       Pk.diagonal() += seg_x(bx_.D, k);
       He_ = Pk.transpose();
       Pk = 0.5 * (Pk + He_);
@@ -1081,6 +1094,25 @@ void MpcQpSolver<NX, NU>::newton_initial_point() {
       B->l(j) = std::max(B->l(j) + B->dl(j), fl);
     }
   }
+  if (!options_.center_projection) return;
+  // Centring: a row whose complementarity product t l lies below the median
+  // of all hard rows gets the multiplier mu_med / t. The floored rows sit at
+  // t l ~ 1 while most rows carry products of 10-100, and the first steps
+  // were cut short (alpha 0.04-0.06) by them. Measured cold iterations of
+  // the six standard problems: 14 13 11 12 13 11 without, 14 11 7 10 11 10
+  // with (a mean rather than a median, dominated by the widest rows, cost
+  // tbvp-thesis-N150 three more iterations).
+  const int nrows = bx_.nh + bu_.nh;
+  if (nrows == 0) return;
+  double* pr = products_.data();
+  int c = 0;
+  for (const Boxes* B : {&bx_, &bu_})
+    for (int j = 0; j < B->nh; ++j) pr[c++] = B->t(j) * B->l(j);
+  std::nth_element(pr, pr + nrows / 2, pr + nrows);
+  const double mu_med = pr[nrows / 2];
+  for (Boxes* B : {&bx_, &bu_})
+    for (int j = 0; j < B->nh; ++j)
+      if (B->t(j) * B->l(j) < mu_med) B->l(j) = mu_med / B->t(j);
 }
 
 template <int NX, int NU>
@@ -1153,20 +1185,22 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
     const double gap = complementarity_sum();
     summary_.gap = gap;
     summary_.iterations = it;
-    // The objective only scales the gap tests; evaluated when one is decided.
+    // The gap bounds the objective error: gap <= tol_gap_abs + tol_gap |f|.
+    // (The former 1e-10 (1 + |f|) allowed a 1e-5 relative error on the
+    // tbvp-thesis-N150 problem, whose J* is 1.1e-5.) The objective is
+    // evaluated only when the other tests pass.
     double fobj_cache = std::numeric_limits<double>::quiet_NaN();
-    auto gap_scale = [&] {
+    auto abs_objective = [&] {
       if (std::isnan(fobj_cache)) fobj_cache = objective();
-      return 1.0 + std::abs(fobj_cache);
+      return std::abs(fobj_cache);
     };
+    auto gap_bound = [&] { return options_.tol_gap_abs + options_.tol_gap * abs_objective(); };
     const bool ok_p = summary_.primal_residual <= options_.tol_primal;
     const bool ok_d = summary_.dual_residual <= options_.tol_dual;
-    if (ok_p && ok_d && (gap <= options_.tol_gap || gap <= options_.tol_gap * gap_scale()))
-      return finish(SolveStatus::kSolved);
+    if (ok_p && ok_d && gap <= gap_bound()) return finish(SolveStatus::kSolved);
     auto near = [&] {
       return summary_.primal_residual <= 1e3 * options_.tol_primal &&
-             summary_.dual_residual <= 1e3 * options_.tol_dual &&
-             gap <= 1e3 * options_.tol_gap * gap_scale();
+             summary_.dual_residual <= 1e3 * options_.tol_dual && gap <= 1e3 * gap_bound();
     };
     // Divergence tests: unbounded primal (dual infeasible) or multipliers that
     // grow without bound while the primal residual stalls (primal infeasible).
@@ -1183,7 +1217,7 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
       if (ymax > options_.divergence_threshold * lin_scale_)
         return finish(SolveStatus::kPrimalInfeasible);
       if (it >= 20 && summary_.primal_residual > 0.5 * rp_hist[(it - 10) % 64] &&
-          ymax > 1e4 * lin_scale_ && gap < 1e-6 * gap_scale())
+          ymax > 1e4 * lin_scale_ && gap < 1e-6 * (1.0 + abs_objective()))
         return finish(SolveStatus::kPrimalInfeasible);
     }
     if (it >= options_.max_iterations)

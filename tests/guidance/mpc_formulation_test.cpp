@@ -166,6 +166,29 @@ TEST(MpcFormulation, RecedingHorizonWarmEqualsColdAndAllocatesNothing) {
   }
 }
 
+TEST(MpcFormulation, ThesisTbvpObjectiveWithinOneMillionthOfTheOptimum) {
+  // J* of tbvp-thesis-N150 is 1.1e-5, so the accuracy target (J
+  // within 1e-6 relative) is a 1e-11 absolute bound: the gap test must be
+  // relative to |J|, not to 1 + |J|. Compared, along the first 12 samples of
+  // the receding-horizon run, with solves at a gap of 1e-16.
+  const StandardProblem sp("tbvp-thesis-N150");
+  MpcFormulation f = sp.initial();
+  quadgnc::opt::MpcQpOptions tight;
+  tight.tol_gap = tight.tol_gap_abs = 1e-16;
+  tight.tol_dual = tight.tol_primal = 1e-12;
+  tight.max_iterations = 200;
+  MpcGuidanceSolver ref, fast;
+  ref.setup(f, tight);
+  fast.setup(f);
+  for (int i = 0; i < 12; ++i) {
+    ASSERT_EQ(ref.solve(f).status, SolveStatus::kSolved) << "step " << i;
+    ASSERT_EQ(fast.solve(f).status, SolveStatus::kSolved) << "step " << i;
+    EXPECT_LE(std::abs(fast.objective() - ref.objective()), 1e-6 * ref.objective())
+        << "step " << i;
+    ASSERT_TRUE(sp.advance(f, ref.acceleration(0)));
+  }
+}
+
 TEST(MpcFormulation, ShrinkingTbvpKeepsArrivalTime) {
   const StandardProblem sp("tbvp-tilt-N150");
   MpcFormulation f = sp.initial();

@@ -586,25 +586,34 @@ TEST(MpcQp, WarmStartGivesTheColdSolution) {
     EXPECT_LE((VectorXd(s.input(k)) - u_warm[k]).lpNorm<Eigen::Infinity>(), 1e-6);
 }
 
-TEST(MpcQp, BothColdStartsReachTheSameOptimum) {
-  // The projected Newton start (default) and the plain start (u = 0, x
-  // simulated) are two independent paths to one strictly convex optimum.
+TEST(MpcQp, EveryColdStartReachesTheSameOptimum) {
+  // The projected and centred Newton start (default), the projection without
+  // centring, and the plain start (u = 0, x simulated) are three independent
+  // paths to one strictly convex optimum.
   for (unsigned seed = 1; seed <= 6; ++seed) {
     Mpc p = random_mpc(15, 4, 2, seed % 2 == 0 ? 2 : 0, 313u * seed, true, seed % 3 == 0);
     MpcQpOptions opt;
     opt.presolve_check = false;
-    MpcQpSolverX a, b;
+    MpcQpSolverX a, b, c;
     load(p, a, opt);
+    opt.center_projection = false;
+    load(p, c, opt);
     opt.newton_initial_point = false;
     load(p, b, opt);
     const auto& sa = a.solve();
     const auto& sb = b.solve();
+    const auto& sc = c.solve();
     ASSERT_EQ(sa.status, SolveStatus::kSolved) << "seed " << seed << ": " << sa.BriefReport();
     ASSERT_EQ(sb.status, SolveStatus::kSolved) << "seed " << seed << ": " << sb.BriefReport();
-    EXPECT_NEAR(sa.objective, sb.objective, 1e-7 * (1.0 + std::abs(sb.objective)));
-    for (int k = 0; k < p.N; ++k)
-      EXPECT_LE((VectorXd(a.input(k)) - VectorXd(b.input(k))).lpNorm<Eigen::Infinity>(), 1e-5)
-          << "seed " << seed << " stage " << k;
+    ASSERT_EQ(sc.status, SolveStatus::kSolved) << "seed " << seed << ": " << sc.BriefReport();
+    for (const MpcQpSolverX* other : {&b, &c}) {
+      EXPECT_NEAR(sa.objective, other->summary().objective,
+                  1e-7 * (1.0 + std::abs(sb.objective)));
+      for (int k = 0; k < p.N; ++k)
+        EXPECT_LE((VectorXd(a.input(k)) - VectorXd(other->input(k))).lpNorm<Eigen::Infinity>(),
+                  1e-5)
+            << "seed " << seed << " stage " << k;
+    }
     expect_kkt(p, a, 1e-7);
   }
 }
@@ -747,7 +756,8 @@ TEST(MpcQp, InvalidInputThrowsInputErrorNamingTheField) {
   } catch (const quadgnc::InputError& e) {
     EXPECT_EQ(e.field(), "MpcQpOptions.fraction_to_boundary");
   }
-  for (double MpcQpOptions::*field : {&MpcQpOptions::projection_floor, &MpcQpOptions::warm_floor}) {
+  for (double MpcQpOptions::*field :
+       {&MpcQpOptions::projection_floor, &MpcQpOptions::warm_floor, &MpcQpOptions::tol_gap_abs}) {
     MpcQpOptions bad;
     bad.*field = 0.0;
     EXPECT_FALSE(bad.validate().empty());

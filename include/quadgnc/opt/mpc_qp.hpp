@@ -40,10 +40,12 @@
 //
 // Starting points: a cold solve takes one affine Newton step from u = 0 in
 // full (dynamics and terminal rows then hold exactly) and floors each bound
-// row's slack and multiplier at projection_floor (Mehrotra's idea per row):
-// tbvp-thesis-N150 17 -> 14 iterations, tracking-thesis-N150-P10 16 -> 11. A
-// warm solve shifts the previous primal-dual iterate (floors warm_floor) and,
-// if its first step is blocked (< 1e-2), restarts once from the cold point.
+// row's slack and multiplier at projection_floor (Mehrotra's idea per row),
+// then raises each row's multiplier so that its complementarity product is
+// at least the median over the rows: tbvp-thesis-N150 17 -> 14 iterations,
+// tracking-thesis-N150-P10 16 -> 7. A warm solve shifts the previous
+// primal-dual iterate (floors warm_floor) and, if its first step is blocked
+// (< 1e-2), restarts once from the cold point.
 //
 // Real-time use: setup() sizes every buffer (allocates); the set_*() updates
 // and solve() allocate nothing. The horizon can be shortened per solve
@@ -85,13 +87,17 @@ struct MpcQpOptions {
   double time_limit_us = 0.0;           ///< wall-clock budget per solve; 0 = none.
   double tol_primal = 1e-9;             ///< inf-norm of dynamics, bound and terminal residuals.
   double tol_dual = 1e-8;               ///< inf-norm of stationarity / (1 + |linear cost|_inf).
-  double tol_gap = 1e-10;               ///< complementarity sum t'lambda / (1 + |objective|).
+  // Gap test: t'lambda <= tol_gap_abs + tol_gap |objective|; the gap bounds
+  // the objective error (tbvp-thesis-N150, J* = 1.1e-5: at most 1e-6 relative).
+  double tol_gap = 1e-10;      ///< relative part of the complementarity test.
+  double tol_gap_abs = 1e-11;  ///< absolute part of the complementarity test.
   double fraction_to_boundary = 0.995;  ///< step stays this fraction inside the cone.
   double regularization = 1e-11;        ///< added to the diagonal of each Re_k (singular R).
   double initial_slack = 0.1;           ///< cold start: minimum slack and multiplier value.
   bool presolve_check = true;        ///< interval propagation for infeasibility before iterating.
   bool newton_initial_point = true;  ///< cold start from one projected Newton step.
   double projection_floor = 1.0;     ///< least slack / multiplier after that projection.
+  bool center_projection = true;     ///< then raise t l of every hard row to the median.
   double warm_floor = 1e-5;          ///< warm start: least slack / multiplier of the shifted point.
   bool warm_restart = true;          ///< a blocked warm start (a step < 1e-2) restarts cold.
   double divergence_threshold = 1e10;  ///< |multiplier| or |iterate| deemed divergent.
@@ -290,7 +296,7 @@ class MpcQpSolver {
   std::vector<int> a_cnt_, b_cnt_;
   std::vector<char> sparse_;
   MatXX PA_, Yt_, Wt_;
-  MatXU PB_, WtB_;
+  MatXU PB_, WtB_, XtU_;
   std::vector<MatUU> R_;
   std::vector<MatUX> S_;
   std::vector<StateVec> c_, q_;
@@ -333,6 +339,7 @@ class MpcQpSolver {
   MatUU Re_;
   StateVec tx_, tx2_;
   InputVec tu_;
+  Eigen::VectorXd products_;  // complementarity products (the centring median)
   double lin_scale_ = 1.0;
   double term_penalty_ = 0.0;
 };
