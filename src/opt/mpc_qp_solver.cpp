@@ -218,7 +218,6 @@ void MpcQpSolver<NX, NU>::setup(const MpcQpDims& dims, const MpcQpOptions& optio
   sparse_.assign(N, 0);
   PA_ = MatXX::Zero(nx_, nx_);
   Yt_ = MatXX::Zero(nx_, nx_);
-  Wt_ = MatXX::Zero(nx_, nx_);
   PB_ = MatXU::Zero(nx_, nu_);
   XtU_ = MatXU::Zero(nx_, nu_);
   WtB_ = MatXU::Zero(nx_, nu_);
@@ -637,8 +636,13 @@ void MpcQpSolver<NX, NU>::initialize(int warm_shift) {
   bu_.build(0, n_ * nu_);
   // Warm: the shifted point keeps its small slacks and multipliers (floored
   // at warm_floor); a larger floor costs iterations on every warm solve
-  // (median iterations of the six standard runs: 6 3 11 4 5 5 at 1e-3,
-  // 4 2 13 4 3 4 at 1e-5), and a blocked start restarts cold (solve()).
+  // (median iterations of the six standard runs, before the warm projection:
+  // 6 3 11 4 5 5 at 1e-3, 4 2 13 4 3 4 at 1e-5), and a blocked start
+  // restarts cold (solve()). With the warm projection, mean iterations of
+  // the six runs: 4.98 3.00 7.84 3.23 3.70 4.00 at 1e-5, 4.46 2.00 7.52 3.15
+  // 3.68 3.99 at 1e-6; at 1e-8 the figure-eight runs need 2.2 but the tbvp
+  // warm starts are blocked (products 1e-8 x slack 33 on the idle rows) and
+  // restart cold (11.0).
   const double floor = warm ? options_.warm_floor : s0;
   auto init_rows = [&](Boxes& B, const Eigen::VectorXd& y) {
     for (int j = 0; j < B.m; ++j) {
@@ -794,7 +798,7 @@ bool MpcQpSolver<NX, NU>::factorize(bool boosted) {
   P_[n_].diagonal() += seg_x(bx_.D, n_);
   if (nt_ > 0) {
     P_[n_].noalias() += term_penalty_ * C_.transpose().lazyProduct(C_);
-    Wk_[n_] = C_.transpose();
+    Wk_[n_] = C_;  // transposed storage: Wt_N = W_N' = C
     G_.setZero();
   }
   for (int k = n_ - 1; k >= 0; --k) {
@@ -833,15 +837,17 @@ bool MpcQpSolver<NX, NU>::factorize(bool boosted) {
       Re_llt_[k].solveInPlace(K_[k]);
     }
     if (nt_ > 0) {
-      // M_k = -Re^{-1} B'W_{k+1};  G += (B'W)' Re^{-1} (B'W);  W_k = A'W + K'(B'W)
+      // M_k = -Re^{-1} B'W_{k+1};  G += (B'W)' Re^{-1} (B'W);  W_k = A'W + K'(B'W).
+      // Stored transposed (Wt_k = W_k'), so that Wt_k = Wt_{k+1} A + (Wt_{k+1} B) K
+      // is column operations with no 9 x 9 transposes per stage.
+      const MatXX& Wt1 = Wk_[k + 1];
       if (sp) {
-        Wt_ = Wk_[k + 1].transpose();
         WtB_.setZero();
-        for (int t = 0; t < nb; ++t) WtB_.col(bn[t].j) += bn[t].v * Wt_.col(bn[t].i);
-        BW_ = WtB_.transpose();
+        for (int t = 0; t < nb; ++t) WtB_.col(bn[t].j) += bn[t].v * Wt1.col(bn[t].i);
       } else {
-        BW_.noalias() = B_[k].transpose().lazyProduct(Wk_[k + 1]);
+        WtB_.noalias() = Wt1.lazyProduct(B_[k]);
       }
+      BW_ = WtB_.transpose();
       RBW_ = BW_;
       if constexpr (kSmallNu) {
         chol_solve(Re_llt_[k].matrixLLT(), RBW_);
@@ -851,14 +857,15 @@ bool MpcQpSolver<NX, NU>::factorize(bool boosted) {
       Mk_[k] = -RBW_;
       add_tprod(G_, BW_, RBW_, XtU_);
       if (k >= 1) {
+        MatXX& Wt = Wk_[k];
         if (sp) {
-          PA_.setZero();  // W' A
-          for (int t = 0; t < na; ++t) PA_.col(an[t].j) += an[t].v * Wt_.col(an[t].i);
-          Wk_[k] = PA_.transpose();
+          Wt.setZero();
+          for (int t = 0; t < na; ++t) Wt.col(an[t].j) += an[t].v * Wt1.col(an[t].i);
         } else {
-          Wk_[k].noalias() = A_[k].transpose().lazyProduct(Wk_[k + 1]);
+          Wt.noalias() = Wt1.lazyProduct(A_[k]);
         }
-        add_tprod(Wk_[k], K_[k], BW_, XtU_);
+        for (Eigen::Index j = 0; j < Wt.cols(); ++j)
+          for (Eigen::Index l = 0; l < WtB_.cols(); ++l) Wt.col(j) += WtB_.col(l) * K_[k](l, j);
       }
     }
     if (k >= 1) {
@@ -979,7 +986,7 @@ void MpcQpSolver<NX, NU>::solve_newton() {
     auto pn = seg_x(pip_, k);
     pn = seg_x(pvec_, k);
     pn.noalias() += P_[k].lazyProduct(seg_x(dx_, k));
-    if (nt_ > 0) pn.noalias() += Wk_[k].lazyProduct(dnu_);
+    if (nt_ > 0) pn.noalias() += Wk_[k].transpose().lazyProduct(dnu_);
   }
 }
 
@@ -1087,14 +1094,14 @@ void MpcQpSolver<NX, NU>::newton_initial_point() {
   // Each hard row keeps its new slack and multiplier, floored per row (a
   // global Mehrotra shift lets one row that the step violates inflate every
   // row: measured 16 iterations on tbvp-thesis-N150 against 14 per row).
-  const double fl = options_.projection_floor;
+  const double fl = summary_.warm_started ? options_.warm_floor : options_.projection_floor;
   for (Boxes* B : {&bx_, &bu_}) {
     for (int j = 0; j < B->nh; ++j) {
       B->t(j) = std::max(B->t(j) + B->dt(j), std::min(fl, 0.5 * B->wd(j)));
       B->l(j) = std::max(B->l(j) + B->dl(j), fl);
     }
   }
-  if (!options_.center_projection) return;
+  if (summary_.warm_started || !options_.center_projection) return;
   // Centring: a row whose complementarity product t l lies below the median
   // of all hard rows gets the multiplier mu_med / t. The floored rows sit at
   // t l ~ 1 while most rows carry products of 10-100, and the first steps
@@ -1118,7 +1125,13 @@ void MpcQpSolver<NX, NU>::newton_initial_point() {
 template <int NX, int NU>
 void MpcQpSolver<NX, NU>::start_point(int warm_shift) {
   initialize(warm_shift);
-  if (!summary_.warm_started && options_.newton_initial_point) newton_initial_point();
+  // A warm start takes the same projected Newton step (the shifted point
+  // misses the dynamics at the new x0 and at the repeated last stage), with
+  // the warm floor and no centring: mean warm iterations (floor 1e-5) of the
+  // figure-eight runs 4.15 -> 3.23 (N30) and 4.55 -> 3.70 (N10), P10 8.46 ->
+  // 7.84, the others unchanged; centring the warm point cost iterations.
+  if (summary_.warm_started ? options_.warm_projection : options_.newton_initial_point)
+    newton_initial_point();
 }
 
 // ---- main loop -----------------------------------------------------------------

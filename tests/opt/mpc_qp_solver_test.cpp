@@ -557,11 +557,15 @@ TEST(MpcQp, UnboundedIsDualInfeasible) {
   EXPECT_FALSE(s.summary().IsSolutionUsable());
 }
 
-TEST(MpcQp, WarmStartGivesTheColdSolution) {
+class WarmStart : public ::testing::TestWithParam<bool> {};
+
+TEST_P(WarmStart, GivesTheColdSolution) {
+  // Parameter: the warm start's projected Newton step on or off.
   Mpc p = random_mpc(20, 4, 2, 2, 77, true);
   MpcQpSolverX s;
   MpcQpOptions opt;
   opt.presolve_check = false;
+  opt.warm_projection = GetParam();
   load(p, s, opt);
   ASSERT_EQ(s.solve().status, SolveStatus::kSolved);
   std::vector<VectorXd> u_cold;
@@ -585,6 +589,7 @@ TEST(MpcQp, WarmStartGivesTheColdSolution) {
   for (int k = 0; k < p.N; ++k)
     EXPECT_LE((VectorXd(s.input(k)) - u_warm[k]).lpNorm<Eigen::Infinity>(), 1e-6);
 }
+INSTANTIATE_TEST_SUITE_P(MpcQp, WarmStart, ::testing::Bool());
 
 TEST(MpcQp, EveryColdStartReachesTheSameOptimum) {
   // The projected and centred Newton start (default), the projection without

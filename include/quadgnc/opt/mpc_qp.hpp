@@ -44,8 +44,9 @@
 // then raises each row's multiplier so that its complementarity product is
 // at least the median over the rows: tbvp-thesis-N150 17 -> 14 iterations,
 // tracking-thesis-N150-P10 16 -> 7. A warm solve shifts the previous
-// primal-dual iterate (floors warm_floor) and, if its first step is blocked
-// (< 1e-2), restarts once from the cold point.
+// primal-dual iterate, takes the same projected step (floors warm_floor, no
+// centring) and, if its first step is blocked (< 1e-2), restarts once from
+// the cold point.
 //
 // Real-time use: setup() sizes every buffer (allocates); the set_*() updates
 // and solve() allocate nothing. The horizon can be shortened per solve
@@ -98,8 +99,9 @@ struct MpcQpOptions {
   bool newton_initial_point = true;  ///< cold start from one projected Newton step.
   double projection_floor = 1.0;     ///< least slack / multiplier after that projection.
   bool center_projection = true;     ///< then raise t l of every hard row to the median.
-  double warm_floor = 1e-5;          ///< warm start: least slack / multiplier of the shifted point.
+  double warm_floor = 1e-6;          ///< warm start: least slack / multiplier of the shifted point.
   bool warm_restart = true;          ///< a blocked warm start (a step < 1e-2) restarts cold.
+  bool warm_projection = true;       ///< a warm start also takes the projected Newton step.
   double divergence_threshold = 1e10;  ///< |multiplier| or |iterate| deemed divergent.
 
   /// Empty when valid, otherwise "field: reason".
@@ -295,7 +297,7 @@ class MpcQpSolver {
   std::vector<Nz> a_nz_, b_nz_;
   std::vector<int> a_cnt_, b_cnt_;
   std::vector<char> sparse_;
-  MatXX PA_, Yt_, Wt_;
+  MatXX PA_, Yt_;
   MatXU PB_, WtB_, XtU_;
   std::vector<MatUU> R_;
   std::vector<MatUX> S_;
@@ -325,9 +327,9 @@ class MpcQpSolver {
   Eigen::VectorXd hx_, hu_;      // cost gradient H z + q_lin (flat, compute_residuals)
   MatUX BW_, RBW_;
   // Terminal sensitivities stored by the factorisation: d p_k / d nu = W_k
-  // (k = 1..N) and d k_k / d nu = M_k = -Re_k^{-1} B_k' W_{k+1}, so the
-  // multiplier enters each Newton solve by forward passes only (one backward
-  // pass per right-hand side).
+  // (k = 1..N, stored transposed: Wk_[k] = W_k') and d k_k / d nu = M_k =
+  // -Re_k^{-1} B_k' W_{k+1}, so the multiplier enters each Newton solve by
+  // forward passes only (one backward pass per right-hand side).
   std::vector<MatXX> Wk_;
   std::vector<MatUX> Mk_;
   MatXX G_;
