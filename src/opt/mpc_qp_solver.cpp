@@ -140,11 +140,17 @@ void chol_solve(const MatL& L, MatX& X) {
 // so the product runs as nu column updates of length nx, which vectorise;
 // Eigen's lazy product of a transposed nu x nx matrix computes nx^2 strided
 // dot products of length nu instead (14 % of a tbvp-thesis-N150 solve).
+// With one input row X' is already a contiguous column: Eigen's product is
+// used as is (the copy cost 2 % of a tbvp-tilt-N150 solve).
 template <typename MatC, typename MatX, typename MatY, typename MatXt>
 void add_tprod(MatC& C, const MatX& X, const MatY& Y, MatXt& Xt) {
-  Xt = X.transpose();
-  for (Eigen::Index j = 0; j < C.cols(); ++j)
-    for (Eigen::Index l = 0; l < X.rows(); ++l) C.col(j) += Xt.col(l) * Y(l, j);
+  if constexpr (MatX::RowsAtCompileTime == 1) {
+    C.noalias() += X.transpose().lazyProduct(Y);
+  } else {
+    Xt = X.transpose();
+    for (Eigen::Index j = 0; j < C.cols(); ++j)
+      for (Eigen::Index l = 0; l < X.rows(); ++l) C.col(j) += Xt.col(l) * Y(l, j);
+  }
 }
 }  // namespace
 
@@ -1086,6 +1092,14 @@ void MpcQpSolver<NX, NU>::newton_initial_point() {
   // their default start. Measured iterations of the six standard problems:
   // 17 16 16 12 13 11 without, 14 13 11 12 13 11 with.
   compute_residuals();
+  // A shifted point that already meets the dynamics and the terminal rows
+  // (a shrinking TBVP on the planner's own model) gains nothing from the
+  // step (the floored bound rows are the next iteration's business).
+  if (summary_.warm_started) {
+    double eq = rdyn_.head(n_ * nx_).template lpNorm<Eigen::Infinity>();
+    if (nt_ > 0) eq = std::max(eq, rterm_.head(nt_).template lpNorm<Eigen::Infinity>());
+    if (eq <= options_.tol_primal) return;
+  }
   barrier_terms(false, 0.0);
   if (!factorize_robust()) return;  // keeps the default point (the loop then reports)
   solve_newton();

@@ -44,9 +44,10 @@
 // then raises each row's multiplier so that its complementarity product is
 // at least the median over the rows: tbvp-thesis-N150 17 -> 14 iterations,
 // tracking-thesis-N150-P10 16 -> 7. A warm solve shifts the previous
-// primal-dual iterate, takes the same projected step (floors warm_floor, no
-// centring) and, if its first step is blocked (< 1e-2), restarts once from
-// the cold point.
+// primal-dual iterate, takes the same projected step if the shifted point
+// misses the dynamics or the terminal rows (floors warm_floor, no centring)
+// and, if its first step is blocked (< 1e-2), restarts once from the cold
+// point.
 //
 // Real-time use: setup() sizes every buffer (allocates); the set_*() updates
 // and solve() allocate nothing. The horizon can be shortened per solve
