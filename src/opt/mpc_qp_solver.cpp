@@ -160,10 +160,10 @@ void MpcQpSolver<NX, NU>::Boxes::resize(int n) {
   lb.setConstant(-kInf);
   ub.setConstant(kInf);
   // Each variable gives at most two rows.
-  idx.assign(static_cast<std::size_t>(2 * n), 0);
+  idx.assign(2 * static_cast<std::size_t>(n), 0);
   for (Eigen::VectorXd* v :
        {&sg, &b, &cw, &wd, &t, &l, &s, &e, &dt, &dl, &ds, &de, &r, &rb, &a, &d, &pt, &ps})
-    v->setZero(2 * n);
+    v->setZero(2 * Eigen::Index{n});
   m = nh = 0;
 }
 
@@ -279,7 +279,7 @@ void MpcQpSolver<NX, NU>::setup(const MpcQpDims& dims, const MpcQpOptions& optio
   tx_ = StateVec::Zero(nx_);
   tx2_ = StateVec::Zero(nx_);
   tu_ = InputVec::Zero(nu_);
-  products_.setZero(2 * ((N + 1) * nx_ + N * nu_));
+  products_.setZero(2 * (Eigen::Index{N + 1} * nx_ + Eigen::Index{N} * nu_));
   has_solution_ = false;
   prev_n_ = n_;
   summary_ = MpcQpSummary{};

@@ -183,8 +183,7 @@ TEST(MpcFormulation, ThesisTbvpObjectiveWithinOneMillionthOfTheOptimum) {
   for (int i = 0; i < 12; ++i) {
     ASSERT_EQ(ref.solve(f).status, SolveStatus::kSolved) << "step " << i;
     ASSERT_EQ(fast.solve(f).status, SolveStatus::kSolved) << "step " << i;
-    EXPECT_LE(std::abs(fast.objective() - ref.objective()), 1e-6 * ref.objective())
-        << "step " << i;
+    EXPECT_LE(std::abs(fast.objective() - ref.objective()), 1e-6 * ref.objective()) << "step " << i;
     ASSERT_TRUE(sp.advance(f, ref.acceleration(0)));
   }
 }

@@ -612,8 +612,7 @@ TEST(MpcQp, EveryColdStartReachesTheSameOptimum) {
     ASSERT_EQ(sb.status, SolveStatus::kSolved) << "seed " << seed << ": " << sb.BriefReport();
     ASSERT_EQ(sc.status, SolveStatus::kSolved) << "seed " << seed << ": " << sc.BriefReport();
     for (const MpcQpSolverX* other : {&b, &c}) {
-      EXPECT_NEAR(sa.objective, other->summary().objective,
-                  1e-7 * (1.0 + std::abs(sb.objective)));
+      EXPECT_NEAR(sa.objective, other->summary().objective, 1e-7 * (1.0 + std::abs(sb.objective)));
       for (int k = 0; k < p.N; ++k)
         EXPECT_LE((VectorXd(a.input(k)) - VectorXd(other->input(k))).lpNorm<Eigen::Infinity>(),
                   1e-5)

@@ -85,14 +85,14 @@ enum class SolveStatus {
 
 /// Solver options; every field has a default. validate() names a bad field.
 struct MpcQpOptions {
-  int max_iterations = 50;              ///< IPM iteration limit (>= 1).
-  double time_limit_us = 0.0;           ///< wall-clock budget per solve; 0 = none.
-  double tol_primal = 1e-9;             ///< inf-norm of dynamics, bound and terminal residuals.
-  double tol_dual = 1e-8;               ///< inf-norm of stationarity / (1 + |linear cost|_inf).
+  int max_iterations = 50;     ///< IPM iteration limit (>= 1).
+  double time_limit_us = 0.0;  ///< wall-clock budget per solve; 0 = none.
+  double tol_primal = 1e-9;    ///< inf-norm of dynamics, bound and terminal residuals.
+  double tol_dual = 1e-8;      ///< inf-norm of stationarity / (1 + |linear cost|_inf).
   // Gap test: t'lambda <= tol_gap_abs + tol_gap |objective|; the gap bounds
   // the objective error (tbvp-thesis-N150, J* = 1.1e-5: at most 1e-6 relative).
-  double tol_gap = 1e-10;      ///< relative part of the complementarity test.
-  double tol_gap_abs = 1e-11;  ///< absolute part of the complementarity test.
+  double tol_gap = 1e-10;               ///< relative part of the complementarity test.
+  double tol_gap_abs = 1e-11;           ///< absolute part of the complementarity test.
   double fraction_to_boundary = 0.995;  ///< step stays this fraction inside the cone.
   double regularization = 1e-11;        ///< added to the diagonal of each Re_k (singular R).
   double initial_slack = 0.1;           ///< cold start: minimum slack and multiplier value.
