@@ -39,6 +39,14 @@ bool all_finite(const Eigen::MatrixBase<Derived>& m) {
 std::string stage_field(const char* field, int k) {
   return std::string(field) + "[" + std::to_string(k) + "]";
 }
+
+// Least slack of a bound row at a starting point: the floor, but at most half
+// the box width so that both sides of a narrow box start inside it. A box of
+// zero width (lb == ub) has no inside; its rows start at the floor (0 would
+// divide the barrier terms by zero).
+double slack_floor(double floor, double width) {
+  return width > 0.0 ? std::min(floor, 0.5 * width) : floor;
+}
 }  // namespace
 
 const char* ToString(SolveStatus status) noexcept {
@@ -652,7 +660,7 @@ void MpcQpSolver<NX, NU>::initialize(int warm_shift) {
   const double floor = warm ? options_.warm_floor : s0;
   auto init_rows = [&](Boxes& B, const Eigen::VectorXd& y) {
     for (int j = 0; j < B.m; ++j) {
-      const double tmin = std::min(floor, 0.5 * B.wd(j));
+      const double tmin = slack_floor(floor, B.wd(j));
       const double slack = B.sg(j) * (y(B.idx[j]) - B.b(j));
       if (j >= B.nh) {
         const double w = B.cw(j);
@@ -1111,7 +1119,7 @@ void MpcQpSolver<NX, NU>::newton_initial_point() {
   const double fl = summary_.warm_started ? options_.warm_floor : options_.projection_floor;
   for (Boxes* B : {&bx_, &bu_}) {
     for (int j = 0; j < B->nh; ++j) {
-      B->t(j) = std::max(B->t(j) + B->dt(j), std::min(fl, 0.5 * B->wd(j)));
+      B->t(j) = std::max(B->t(j) + B->dt(j), slack_floor(fl, B->wd(j)));
       B->l(j) = std::max(B->l(j) + B->dl(j), fl);
     }
   }

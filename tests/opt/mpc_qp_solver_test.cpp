@@ -622,6 +622,32 @@ TEST(MpcQp, EveryColdStartReachesTheSameOptimum) {
   }
 }
 
+TEST(MpcQp, ZeroWidthBoxesFixTheComponent) {
+  // Fixing a variable at its optimal value (lb == ub) leaves the optimum
+  // unchanged: the zero-width rows must start inside the cone (they gave
+  // NaN at the first iteration) and end exactly on the value.
+  for (unsigned seed : {99u, 100u, 101u}) {
+    Mpc p = random_mpc(12, 3, 2, seed == 101u ? 1 : 0, seed, true);
+    MpcQpOptions opt;
+    opt.presolve_check = false;
+    MpcQpSolverX free_solver;
+    load(p, free_solver, opt);
+    ASSERT_EQ(free_solver.solve().status, SolveStatus::kSolved) << "seed " << seed;
+    const double f_free = free_solver.summary().objective;
+    const double u_fix = free_solver.input(4)(1), x_fix = free_solver.state(6)(0);
+    p.ulb[4](1) = p.uub[4](1) = u_fix;
+    p.xlb[6](0) = p.xub[6](0) = x_fix;
+    MpcQpSolverX fixed;
+    load(p, fixed, opt);
+    const auto& sf = fixed.solve();
+    ASSERT_EQ(sf.status, SolveStatus::kSolved) << "seed " << seed << ": " << sf.BriefReport();
+    EXPECT_NEAR(sf.objective, f_free, 1e-7 * (1.0 + std::abs(f_free))) << "seed " << seed;
+    EXPECT_NEAR(fixed.input(4)(1), u_fix, 1e-9);
+    EXPECT_NEAR(fixed.state(6)(0), x_fix, 1e-9);
+    expect_kkt(p, fixed, 1e-7);
+  }
+}
+
 TEST(MpcQp, BlockedWarmStartRestartsAndSolves) {
   // A warm start from a solution shifted onto a very different problem (x0
   // moved far, every slack of the old point near zero) must still end at the
