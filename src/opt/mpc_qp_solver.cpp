@@ -144,8 +144,14 @@ void chol_solve(const MatL& L, MatX& X) {
   chol_forward(L, X);
   chol_backward(L, X);
 }
-// C += X' Y for X, Y of nu x nx (nu small). X' is formed once (Xt, nx x nu)
-// so the product runs as nu column updates of length nx, which vectorise;
+// C += Xt Y for Xt of nx x nu (nu small) as nu column updates of length nx
+// per column of C, which vectorise.
+template <typename MatC, typename MatXt, typename MatY>
+void add_prod(MatC& C, const MatXt& Xt, const MatY& Y) {
+  for (Eigen::Index j = 0; j < C.cols(); ++j)
+    for (Eigen::Index l = 0; l < Xt.cols(); ++l) C.col(j) += Xt.col(l) * Y(l, j);
+}
+// C += X' Y for X, Y of nu x nx: X' is formed once (in Xt) and add_prod runs;
 // Eigen's lazy product of a transposed nu x nx matrix computes nx^2 strided
 // dot products of length nu instead (14 % of a tbvp-thesis-N150 solve).
 // With one input row X' is already a contiguous column: Eigen's product is
@@ -156,8 +162,7 @@ void add_tprod(MatC& C, const MatX& X, const MatY& Y, MatXt& Xt) {
     C.noalias() += X.transpose().lazyProduct(Y);
   } else {
     Xt = X.transpose();
-    for (Eigen::Index j = 0; j < C.cols(); ++j)
-      for (Eigen::Index l = 0; l < X.rows(); ++l) C.col(j) += Xt.col(l) * Y(l, j);
+    add_prod(C, Xt, Y);
   }
 }
 }  // namespace
@@ -648,15 +653,12 @@ void MpcQpSolver<NX, NU>::initialize(int warm_shift) {
   seg_x(x_, 0) = x0_;
   bx_.build(nx_, (n_ + 1) * nx_);
   bu_.build(0, n_ * nu_);
-  // Warm: the shifted point keeps its small slacks and multipliers (floored
-  // at warm_floor); a larger floor costs iterations on every warm solve
-  // (median iterations of the six standard runs, before the warm projection:
-  // 6 3 11 4 5 5 at 1e-3, 4 2 13 4 3 4 at 1e-5), and a blocked start
-  // restarts cold (solve()). With the warm projection, mean iterations of
-  // the six runs: 4.98 3.00 7.84 3.23 3.70 4.00 at 1e-5, 4.46 2.00 7.52 3.15
-  // 3.68 3.99 at 1e-6; at 1e-8 the figure-eight runs need 2.2 but the tbvp
-  // warm starts are blocked (products 1e-8 x slack 33 on the idle rows) and
-  // restart cold (11.0).
+  // Warm: the shifted point keeps its small slacks and multipliers, floored
+  // at warm_floor. Mean warm iterations of the six standard runs (with the
+  // warm projection of start_point): 4.98 3.00 7.84 3.23 3.70 4.00 at 1e-5,
+  // 4.46 2.00 7.52 3.15 3.68 3.99 at 1e-6; at 1e-8 the figure-eight runs
+  // need 2.2 but the tbvp warm starts are blocked (products 1e-8 x slack 33
+  // on the idle rows) and restart cold (11.0).
   const double floor = warm ? options_.warm_floor : s0;
   auto init_rows = [&](Boxes& B, const Eigen::VectorXd& y) {
     for (int j = 0; j < B.m; ++j) {
@@ -878,8 +880,7 @@ bool MpcQpSolver<NX, NU>::factorize(bool boosted) {
         } else {
           Wt.noalias() = Wt1.lazyProduct(A_[k]);
         }
-        for (Eigen::Index j = 0; j < Wt.cols(); ++j)
-          for (Eigen::Index l = 0; l < WtB_.cols(); ++l) Wt.col(j) += WtB_.col(l) * K_[k](l, j);
+        add_prod(Wt, WtB_, K_[k]);
       }
     }
     if (k >= 1) {
@@ -1149,9 +1150,9 @@ void MpcQpSolver<NX, NU>::start_point(int warm_shift) {
   initialize(warm_shift);
   // A warm start takes the same projected Newton step (the shifted point
   // misses the dynamics at the new x0 and at the repeated last stage), with
-  // the warm floor and no centring: mean warm iterations (floor 1e-5) of the
-  // figure-eight runs 4.15 -> 3.23 (N30) and 4.55 -> 3.70 (N10), P10 8.46 ->
-  // 7.84, the others unchanged; centring the warm point cost iterations.
+  // the warm floor and no centring (which cost iterations): mean warm
+  // iterations at floor 1e-5, figure-eight 4.15 -> 3.23 (N30) and 4.55 ->
+  // 3.70 (N10), P10 8.46 -> 7.84, the others unchanged.
   if (summary_.warm_started ? options_.warm_projection : options_.newton_initial_point)
     newton_initial_point();
 }
@@ -1220,10 +1221,9 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
     const double gap = complementarity_sum();
     summary_.gap = gap;
     summary_.iterations = it;
-    // The gap bounds the objective error: gap <= tol_gap_abs + tol_gap |f|.
-    // (The former 1e-10 (1 + |f|) allowed a 1e-5 relative error on the
-    // tbvp-thesis-N150 problem, whose J* is 1.1e-5.) The objective is
-    // evaluated only when the other tests pass.
+    // The gap bounds the objective error: gap <= tol_gap_abs + tol_gap |f|
+    // (relative to |f|, not 1 + |f|: tbvp-thesis-N150 has J* = 1.1e-5). The
+    // objective is evaluated only when the other tests pass.
     double fobj_cache = std::numeric_limits<double>::quiet_NaN();
     auto abs_objective = [&] {
       if (std::isnan(fobj_cache)) fobj_cache = objective();

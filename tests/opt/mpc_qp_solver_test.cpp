@@ -605,14 +605,14 @@ TEST(MpcQp, EveryColdStartReachesTheSameOptimum) {
     load(p, c, opt);
     opt.newton_initial_point = false;
     load(p, b, opt);
-    const auto& sa = a.solve();
-    const auto& sb = b.solve();
-    const auto& sc = c.solve();
-    ASSERT_EQ(sa.status, SolveStatus::kSolved) << "seed " << seed << ": " << sa.BriefReport();
-    ASSERT_EQ(sb.status, SolveStatus::kSolved) << "seed " << seed << ": " << sb.BriefReport();
-    ASSERT_EQ(sc.status, SolveStatus::kSolved) << "seed " << seed << ": " << sc.BriefReport();
+    for (MpcQpSolverX* s : {&a, &b, &c}) {
+      const auto& sum = s->solve();
+      ASSERT_EQ(sum.status, SolveStatus::kSolved) << "seed " << seed << ": " << sum.BriefReport();
+    }
+    const double f_plain = b.summary().objective;
     for (const MpcQpSolverX* other : {&b, &c}) {
-      EXPECT_NEAR(sa.objective, other->summary().objective, 1e-7 * (1.0 + std::abs(sb.objective)));
+      EXPECT_NEAR(a.summary().objective, other->summary().objective,
+                  1e-7 * (1.0 + std::abs(f_plain)));
       for (int k = 0; k < p.N; ++k)
         EXPECT_LE((VectorXd(a.input(k)) - VectorXd(other->input(k))).lpNorm<Eigen::Infinity>(),
                   1e-5)
