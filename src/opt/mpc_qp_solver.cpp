@@ -88,6 +88,8 @@ std::string MpcQpOptions::validate() const {
   if (!positive(projection_floor)) return "projection_floor: must be positive and finite";
   if (!positive(warm_floor)) return "warm_floor: must be positive and finite";
   if (!positive(divergence_threshold)) return "divergence_threshold: must be positive and finite";
+  if (!std::isfinite(fold_condition_limit) || fold_condition_limit < 1.0)
+    return "fold_condition_limit: must be finite and >= 1";
   return {};
 }
 
@@ -282,7 +284,10 @@ void MpcQpSolver<NX, NU>::setup(const MpcQpDims& dims, const MpcQpOptions& optio
   BW_ = MatUX::Zero(nu_, nx_);
   RBW_ = MatUX::Zero(nu_, nx_);
   G_ = MatXX::Zero(nx_, nx_);
+  Gf_ = MatXX::Zero(nx_, nx_);
   G_llt_.compute(MatXX::Identity(nx_, nx_));
+  fold_ = 0;
+  fold_dnu0_ = StateVec::Zero(nx_);
   nu_rhs_ = StateVec::Zero(nx_);
   AtP_ = MatXX::Zero(nx_, nx_);
   He_ = MatXX::Zero(nx_, nx_);
@@ -812,6 +817,7 @@ bool MpcQpSolver<NX, NU>::factorize(bool boosted) {
   constexpr bool kSmallNu = NU != Eigen::Dynamic && NU <= 4;
   P_[n_] = Q_[n_];
   P_[n_].diagonal() += seg_x(bx_.D, n_);
+  fold_ = 0;
   if (nt_ > 0) {
     P_[n_].noalias() += term_penalty_ * C_.transpose().lazyProduct(C_);
     Wk_[n_] = C_;  // transposed storage: Wt_N = W_N' = C
@@ -852,7 +858,7 @@ bool MpcQpSolver<NX, NU>::factorize(bool boosted) {
     } else {
       Re_llt_[k].solveInPlace(K_[k]);
     }
-    if (nt_ > 0) {
+    if (nt_ > 0 && fold_ == 0) {
       // M_k = -Re^{-1} B'W_{k+1};  G += (B'W)' Re^{-1} (B'W);  W_k = A'W + K'(B'W).
       // Stored transposed (Wt_k = W_k'), so that Wt_k = Wt_{k+1} A + (Wt_{k+1} B) K
       // is column operations with no 9 x 9 transposes per stage.
@@ -900,15 +906,50 @@ bool MpcQpSolver<NX, NU>::factorize(bool boosted) {
       Pk.diagonal() += seg_x(bx_.D, k);
       He_ = Pk.transpose();
       Pk = 0.5 * (Pk + He_);
+      if (nt_ > 0 && fold_ == 0 && options_.fold_terminal && (n_ - k) * nu_ >= nt_ &&
+          try_fold(k, boosted)) {
+        fold_ = k;
+      }
     }
   }
-  if (nt_ > 0) {
+  if (nt_ > 0 && fold_ == 0) {
     const double reg = (boosted ? 1e-9 : 1e-13) * (1.0 + G_.diagonal().cwiseAbs().maxCoeff());
     G_.diagonal().array() += reg;
     for (int i = nt_; i < nx_; ++i) G_(i, i) = 1.0;  // padded rows: nu_i = 0
     G_llt_.compute(G_);
     if (G_llt_.info() != Eigen::Success) return false;
   }
+  return true;
+}
+
+template <int NX, int NU>
+bool MpcQpSolver<NX, NU>::try_fold(int k, bool boosted) {
+  // The tail k..N alone meets the terminal rows from any x_k when its Schur
+  // complement G_tail is positive definite. Then C dx_N = W_k' dx_k + e_k -
+  // G_tail dnu, so dnu = G_tail^{-1} (W_k' dx_k + e_k - rterm) is a function
+  // of dx_k and the costate pi_k = P_k dx_k + p_k + W_k dnu is the gradient of
+  // the folded cost-to-go P_k + W_k G_tail^{-1} W_k' (and p_k + W_k
+  // G_tail^{-1} (e_k - rterm), added in solve_newton). Stages 0..k-1 then run
+  // the plain recursion: W, M, G and the multiplier's forward passes cost the
+  // tail only (a few stages) instead of the horizon. The fold waits until the
+  // tail's G is well conditioned (pivot ratio^2 <= fold_condition_limit); a
+  // tail that never is (a short horizon, active bounds near the end) keeps
+  // the full-horizon form.
+  Gf_ = G_;
+  const double reg = (boosted ? 1e-9 : 1e-13) * (1.0 + Gf_.diagonal().cwiseAbs().maxCoeff());
+  Gf_.diagonal().array() += reg;
+  for (int i = nt_; i < nx_; ++i) Gf_(i, i) = 1.0;
+  G_llt_.compute(Gf_);
+  if (G_llt_.info() != Eigen::Success) return false;
+  const auto piv = G_llt_.matrixLLT().diagonal().head(nt_);
+  // The pivots must come from the tail's inputs, not from the regularisation
+  // (a tail without inputs has G = reg I, perfectly conditioned).
+  const double lo = piv.minCoeff(), hi = piv.maxCoeff();
+  if (!(lo * lo > 1e4 * reg) || hi * hi > options_.fold_condition_limit * lo * lo) return false;
+  // P_k += X' X with X = L^{-1} W_k' (Wk_[k] stores W_k').
+  Yt_ = Wk_[k];
+  chol_forward(G_llt_.matrixLLT(), Yt_);
+  P_[k].noalias() += Yt_.transpose().lazyProduct(Yt_);
   return true;
 }
 
@@ -924,10 +965,8 @@ bool MpcQpSolver<NX, NU>::factorize_robust() {
 
 // ---- Newton step for the current right-hand side ----------------------------
 template <int NX, int NU>
-void MpcQpSolver<NX, NU>::forward_pass(bool with_nu) {
-  // du = K dx + k (+ M nu); dx+ = A dx + B du + c.
-  seg_x(dx_, 0).setZero();
-  for (int k = 0; k < n_; ++k) {
+void MpcQpSolver<NX, NU>::forward_pass(int begin, int end, bool with_nu) {
+  for (int k = begin; k < end; ++k) {
     auto du = seg_u(du_, k);
     du = seg_u(kvec_, k);
     du.noalias() += K_[k].lazyProduct(seg_x(dx_, k));
@@ -970,11 +1009,32 @@ void MpcQpSolver<NX, NU>::solve_newton() {
       p = seg_x(gx_, k);
       a_tmul_add(k, tx_, p);
       p.noalias() += K_[k].transpose().lazyProduct(tu_);
+      if (k == fold_) {
+        // Folded tail (see try_fold): e_k = C dx_N of the tail from dx_k = 0,
+        // then p_k += W_k G_tail^{-1} (e_k - rterm).
+        seg_x(dx_, k).setZero();
+        forward_pass(k, n_, false);
+        nu_rhs_.noalias() = C_.lazyProduct(seg_x(dx_, n_));
+        nu_rhs_ -= rterm_;
+        fold_dnu0_ = G_llt_.solve(nu_rhs_);
+        p.noalias() += Wk_[k].transpose().lazyProduct(fold_dnu0_);
+      }
     }
   }
   nup_ = tnu_;
   dnu_.setZero();
-  forward_pass(false);
+  // With a fold at s: the head 0..s-1 sees the folded cost-to-go, and dnu =
+  // G_tail^{-1} (W_s' dx_s + e_s - rterm) follows from its dx_s; the tail then
+  // runs with that dnu. Without: one pass at dnu = 0 gives C dx_N^0 - rterm.
+  const int tail = fold_;
+  seg_x(dx_, 0).setZero();
+  forward_pass(0, tail > 0 ? tail : n_, false);
+  if (tail > 0) {
+    dnu_.noalias() = Wk_[tail].lazyProduct(seg_x(dx_, tail));
+    dnu_ = G_llt_.solve(dnu_);
+    dnu_ += fold_dnu0_;
+    forward_pass(tail, n_, true);
+  }
   if (nt_ > 0) {
     // C (dx_N^0 - G nu) = rterm  ->  nu = G^{-1} (C dx_N^0 - rterm). When G is
     // ill-conditioned (bounds nearly active, singular input cost) the computed
@@ -984,7 +1044,7 @@ void MpcQpSolver<NX, NU>::solve_newton() {
     const double target =
         1e-3 * options_.tol_primal + 1e-14 * (1.0 + rterm_.template lpNorm<Eigen::Infinity>());
     double err_prev = kInf;
-    for (int refine = 0; refine <= kMaxRefine; ++refine) {
+    for (int refine = tail > 0 ? 1 : 0; refine <= kMaxRefine; ++refine) {
       nu_rhs_.noalias() = C_.lazyProduct(seg_x(dx_, n_));
       nu_rhs_ -= rterm_;
       if (refine >= 1) {
@@ -993,15 +1053,17 @@ void MpcQpSolver<NX, NU>::solve_newton() {
         err_prev = err;
       }
       dnu_ += G_llt_.solve(nu_rhs_);
-      forward_pass(true);
+      forward_pass(tail, n_, true);
     }
   }
   nup_ = tnu_ + dnu_;
+  // Costates pi_k = P_k dx_k + p_k + W_k dnu on the tail; at the fold stage
+  // and before it, P_k and p_k already hold the folded cost-to-go.
   for (int k = 1; k <= n_; ++k) {
     auto pn = seg_x(pip_, k);
     pn = seg_x(pvec_, k);
     pn.noalias() += P_[k].lazyProduct(seg_x(dx_, k));
-    if (nt_ > 0) pn.noalias() += Wk_[k].transpose().lazyProduct(dnu_);
+    if (nt_ > 0 && k > tail) pn.noalias() += Wk_[k].transpose().lazyProduct(dnu_);
   }
 }
 
@@ -1176,6 +1238,7 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
       s = SolveStatus::kNumericalFailure;
     }
     summary_.status = s;
+    summary_.terminal_fold_stage = fold_;
     summary_.solve_time_us = elapsed_us();
     bx_.scatter_multipliers(0, (n_ + 1) * nx_);
     bu_.scatter_multipliers(0, n_ * nu_);

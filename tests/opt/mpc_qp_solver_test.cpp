@@ -591,6 +591,72 @@ TEST_P(WarmStart, GivesTheColdSolution) {
 }
 INSTANTIATE_TEST_SUITE_P(MpcQp, WarmStart, ::testing::Bool());
 
+TEST(MpcQp, TerminalFoldGivesTheFullHorizonSolution) {
+  // Folding the terminal rows into the Riccati recursion over a short tail is
+  // exact algebra on the same Newton system: the primal-dual solution (inputs,
+  // states, costates, terminal multiplier) must equal the full-horizon form.
+  // Cases: full terminal state (as the TBVPs), fewer rows than states, a tail
+  // whose last stages have no input (the fold must wait for controlling
+  // stages), and a horizon too short to fold (full form kept).
+  struct Case {
+    int N, nx, nu, nt;
+    unsigned seed;
+    int dead_tail;  // stages at the end with B_k = 0
+  };
+  for (const Case cs :
+       {Case{30, 4, 2, 4, 11u, 0}, Case{25, 3, 1, 3, 12u, 0}, Case{20, 5, 2, 3, 13u, 0},
+        Case{24, 4, 2, 4, 14u, 3}, Case{2, 2, 1, 2, 15u, 0}}) {
+    Mpc p = random_mpc(cs.N, cs.nx, cs.nu, cs.nt, cs.seed, true, cs.seed % 2 == 0);
+    if (cs.dead_tail > 0) {
+      for (int k = cs.N - cs.dead_tail; k < cs.N; ++k) p.B[k].setZero();
+      // Re-target the terminal rows on a trajectory of the changed dynamics.
+      VectorXd x = p.x0;
+      for (int k = 0; k < cs.N; ++k) {
+        x = p.A[k] * x + p.B[k] * VectorXd::Zero(cs.nu) + p.c[k];
+        for (int i = 0; i < cs.nx; ++i) {
+          if (p.w[k + 1](i) > 0.0) continue;
+          p.xlb[k + 1](i) = std::min(p.xlb[k + 1](i), x(i) - 0.05);
+          p.xub[k + 1](i) = std::max(p.xub[k + 1](i), x(i) + 0.05);
+        }
+      }
+      p.d = p.C * x;
+    }
+    MpcQpOptions opt;
+    opt.presolve_check = false;
+    MpcQpSolverX folded, full;
+    load(p, folded, opt);
+    opt.fold_terminal = false;
+    load(p, full, opt);
+    const auto& sf = folded.solve();
+    const auto& sw = full.solve();
+    const std::string id = "case N " + std::to_string(cs.N) + " seed " + std::to_string(cs.seed);
+    ASSERT_EQ(sf.status, SolveStatus::kSolved) << id << ": " << sf.BriefReport();
+    ASSERT_EQ(sw.status, SolveStatus::kSolved) << id << ": " << sw.BriefReport();
+    EXPECT_EQ(sw.terminal_fold_stage, 0) << id;
+    if (cs.N >= 20) {
+      // The fold happened, and not before the first stage that has an input.
+      EXPECT_GT(sf.terminal_fold_stage, 0) << id;
+      EXPECT_LT(sf.terminal_fold_stage, cs.N - cs.dead_tail) << id;
+    } else {
+      EXPECT_EQ(sf.terminal_fold_stage, 0) << id;
+    }
+    EXPECT_NEAR(sf.objective, sw.objective, 1e-8 * (1.0 + std::abs(sw.objective))) << id;
+    for (int k = 0; k < cs.N; ++k)
+      EXPECT_LE((VectorXd(folded.input(k)) - VectorXd(full.input(k))).lpNorm<Eigen::Infinity>(),
+                1e-6)
+          << id << " stage " << k;
+    for (int k = 1; k <= cs.N; ++k) {
+      const VectorXd pf = folded.costate(k), pw = full.costate(k);
+      EXPECT_LE((pf - pw).lpNorm<Eigen::Infinity>(), 1e-5 * (1.0 + pw.lpNorm<Eigen::Infinity>()))
+          << id << " costate " << k;
+    }
+    const VectorXd nf = folded.terminal_multiplier(), nw = full.terminal_multiplier();
+    EXPECT_LE((nf - nw).lpNorm<Eigen::Infinity>(), 1e-5 * (1.0 + nw.lpNorm<Eigen::Infinity>()))
+        << id;
+    expect_kkt(p, folded, 1e-7);
+  }
+}
+
 TEST(MpcQp, EveryColdStartReachesTheSameOptimum) {
   // The projected and centred Newton start (default), the projection without
   // centring, and the plain start (u = 0, x simulated) are three independent

@@ -34,6 +34,15 @@
 // current multiplier nu0), one forward pass, a solve with G for the change
 // dnu, and one forward pass with k_k + M_k dnu (plus one per refinement step
 // when G is ill-conditioned); the costates are P_k dx_k + p_k + W_k dnu.
+// Terminal fold (fold_terminal): the sensitivities are carried only over the
+// shortest tail s..N whose G_tail is well conditioned (3 stages on the TBVPs:
+// n_t / n_u). There dnu = G_tail^{-1} (W_s' dx_s + e_s - rterm) is a function
+// of dx_s, and P_s + W_s G_tail^{-1} W_s' is the exact cost-to-go of the
+// constrained tail, so stages 0..s-1 run the plain recursion and the
+// multiplier's extra forward passes cover the tail only (tbvp-thesis-N150:
+// 42.9 M -> 31.8 M instructions per cold solve). A tail that never becomes
+// well conditioned (a short horizon, inputs missing near the end) keeps the
+// whole-horizon form; Summary::terminal_fold_stage says which was used.
 // Box rows are kept as a compact list of the finite bound sides (built per
 // solve), so a bound at +-infinity costs nothing per iteration; products with
 // a sparse A_k, B_k (at most half dense) run over their nonzeros.
@@ -103,6 +112,11 @@ struct MpcQpOptions {
   double warm_floor = 1e-6;          ///< warm start: least slack / multiplier of the shifted point.
   bool warm_restart = true;          ///< a blocked warm start (a step < 1e-2) restarts cold.
   bool warm_projection = true;       ///< a warm start also takes the projected Newton step.
+  // Terminal rows: fold them into the Riccati recursion over the shortest tail
+  // of stages that controls them (see the header comment), rather than carry
+  // their sensitivity over the whole horizon.
+  bool fold_terminal = true;
+  double fold_condition_limit = 1e8;   ///< largest pivot-ratio^2 of the tail's Schur complement.
   double divergence_threshold = 1e10;  ///< |multiplier| or |iterate| deemed divergent.
 
   /// Empty when valid, otherwise "field: reason".
@@ -121,6 +135,9 @@ struct MpcQpSummary {
   double objective = 0.0;         ///< objective of the header's convention (with 1/2).
   double solve_time_us = 0.0;
   bool warm_started = false;
+  /// Stage s from which the last Newton step carried the terminal rows (the
+  /// tail s..N, MpcQpOptions::fold_terminal); 0 = the whole horizon.
+  int terminal_fold_stage = 0;
 
   [[nodiscard]] bool IsSolutionUsable() const noexcept {
     return status == SolveStatus::kSolved || status == SolveStatus::kSolvedInaccurate;
@@ -269,7 +286,10 @@ class MpcQpSolver {
   bool factorize(bool boosted);  // boosted: regularisation relative to the diagonal
   bool factorize_robust();
   void solve_newton();
-  void forward_pass(bool with_nu);
+  // du = K dx + k (+ M dnu), dx+ = A dx + B du + c over stages [begin, end),
+  // from the dx_begin in place.
+  void forward_pass(int begin, int end, bool with_nu);
+  bool try_fold(int k, bool boosted);  // fold the terminal rows at stage k
   double recover_bound_steps(bool corrector, double sigma_mu);
   void store_affine_products();
   void clear_affine_products();
@@ -333,8 +353,13 @@ class MpcQpSolver {
   // forward passes only (one backward pass per right-hand side).
   std::vector<MatXX> Wk_;
   std::vector<MatUX> Mk_;
-  MatXX G_;
+  MatXX G_, Gf_;
   Eigen::LLT<MatXX> G_llt_;
+  // Fold stage s (0: none): the terminal rows live on stages s..N only, and
+  // P_s, p_s hold the folded cost-to-go; fold_dnu0_ = G^{-1} (C dx_N - rterm)
+  // of the tail from dx_s = 0.
+  int fold_ = 0;
+  StateVec fold_dnu0_;
   StateVec nu_rhs_;
   // temporaries
   MatXX AtP_, He_;
