@@ -853,11 +853,15 @@ TEST(MpcQp, InvalidInputThrowsInputErrorNamingTheField) {
     EXPECT_EQ(e.field(), "MpcQpOptions.fraction_to_boundary");
   }
   for (double MpcQpOptions::*field :
-       {&MpcQpOptions::projection_floor, &MpcQpOptions::warm_floor, &MpcQpOptions::tol_gap_abs}) {
+       {&MpcQpOptions::projection_floor, &MpcQpOptions::warm_floor, &MpcQpOptions::tol_gap_abs,
+        &MpcQpOptions::fold_condition_limit}) {
     MpcQpOptions bad;
     bad.*field = 0.0;
     EXPECT_FALSE(bad.validate().empty());
   }
+  MpcQpOptions bad_fold;
+  bad_fold.fold_condition_limit = std::numeric_limits<double>::infinity();
+  EXPECT_NE(bad_fold.validate().find("fold_condition_limit"), std::string::npos);
   EXPECT_TRUE(MpcQpOptions{}.validate().empty());
   EXPECT_THROW((MpcQpSolver<3, 1>{}.setup({.horizon = 3, .nx = 2, .nu = 1})), quadgnc::InputError);
 }
