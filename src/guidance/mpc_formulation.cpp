@@ -224,16 +224,21 @@ void MpcGuidanceSolver::load(const MpcFormulation& f) {
   const bool bounds_soft_changed = dyn_changed || m.soft != f.soft_bounds;
   constexpr double kInf = MpcFormulation::kInf;
   const double g = f.gamma, ga = f.gamma_a;
-  constant_ = 0.0;
+  // The reference terms of J that no variable touches. The solver adds them
+  // to its objective, so that its relative gap test refers to J itself (J
+  // ~ 1e-6 near the end of a tracking run, against ~ -1e3 for the QP part).
+  Vector3d constant_axis = Vector3d::Zero();
   for (int k = 1; k <= N; ++k) {
-    constant_ +=
-        g * (ref_or_zero(f.pref_m, k).squaredNorm() + ref_or_zero(f.vref_mps, k).squaredNorm());
-    constant_ += ga * ref_or_zero(f.aref_mps2, k - 1).squaredNorm();
+    constant_axis +=
+        g * (ref_or_zero(f.pref_m, k).cwiseAbs2() + ref_or_zero(f.vref_mps, k).cwiseAbs2());
+    constant_axis += ga * ref_or_zero(f.aref_mps2, k - 1).cwiseAbs2();
   }
+  constant_ = constant_axis.sum();
   if (separable_) {
     for (int i = 0; i < 3; ++i) {
       S3& s = m.axis[i];
       s.set_horizon(N);
+      s.set_objective_constant(constant_axis(i));
       if (dyn_changed || cost_changed) {
         const Eigen::Matrix3d A =
             (Eigen::Matrix3d() << 1, T, 0.5 * T * T, 0, 1, T, 0, 0, 1).finished();
@@ -278,6 +283,7 @@ void MpcGuidanceSolver::load(const MpcFormulation& f) {
     using M93 = S9::MatXU;
     S9& s = m.coupled;
     s.set_horizon(N);
+    s.set_objective_constant(constant_);
     const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
     if (dyn_changed || cost_changed) {
       M9 A = M9::Identity();
@@ -359,7 +365,7 @@ const opt::MpcQpSummary& MpcGuidanceSolver::solve(const MpcFormulation& f, bool 
   } else {
     summary_ = impl_->coupled.solve(shift);
   }
-  objective_ = summary_.objective + constant_;
+  objective_ = summary_.objective;  // the solver adds constant_ (see load)
   return summary_;
 }
 

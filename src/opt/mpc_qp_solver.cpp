@@ -80,6 +80,7 @@ std::string MpcQpOptions::validate() const {
   if (!positive(tol_dual)) return "tol_dual: must be positive and finite";
   if (!positive(tol_gap)) return "tol_gap: must be positive and finite";
   if (!positive(tol_gap_abs)) return "tol_gap_abs: must be positive and finite";
+  if (!positive(tol_gap_objective)) return "tol_gap_objective: must be positive and finite";
   if (!(fraction_to_boundary > 0.0 && fraction_to_boundary < 1.0))
     return "fraction_to_boundary: must be in (0, 1)";
   if (!std::isfinite(regularization) || regularization < 0.0)
@@ -298,6 +299,7 @@ void MpcQpSolver<NX, NU>::setup(const MpcQpDims& dims, const MpcQpOptions& optio
   tx2_ = StateVec::Zero(nx_);
   tu_ = InputVec::Zero(nu_);
   products_.setZero(2 * (Eigen::Index{N + 1} * nx_ + Eigen::Index{N} * nu_));
+  objective_constant_ = 0.0;
   has_solution_ = false;
   prev_n_ = n_;
   summary_ = MpcQpSummary{};
@@ -452,6 +454,12 @@ void MpcQpSolver<NX, NU>::set_terminal_target(const VecT& d) {
 }
 
 template <int NX, int NU>
+void MpcQpSolver<NX, NU>::set_objective_constant(double c) {
+  if (!std::isfinite(c)) throw InputError("objective_constant", "must be finite");
+  objective_constant_ = c;
+}
+
+template <int NX, int NU>
 typename MpcQpSolver<NX, NU>::StateVec MpcQpSolver<NX, NU>::state_lower_multiplier(int k) const {
   return seg_x(bx_.ll, k);
 }
@@ -489,7 +497,7 @@ int MpcQpSolver<NX, NU>::num_constraints() const {
 
 template <int NX, int NU>
 double MpcQpSolver<NX, NU>::objective() const {
-  double f = 0.0;
+  double f = objective_constant_;
   for (int k = 0; k <= n_; ++k) {
     const auto x = xs(k);
     f += 0.5 * x.dot(Q_[k] * x) + q_[k].dot(x);
@@ -1292,7 +1300,16 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
       if (std::isnan(fobj_cache)) fobj_cache = objective();
       return std::abs(fobj_cache);
     };
-    auto gap_bound = [&] { return options_.tol_gap_abs + options_.tol_gap * abs_objective(); };
+    // Two bounds, both enforced: tol_gap relative to the QP part (the scale
+    // of the complementarity products), and tol_gap_objective relative to the
+    // objective with its constant (the caller's J), which binds only when the
+    // constant cancels most of the QP part.
+    auto gap_bound = [&] {
+      const double f = abs_objective();
+      const double f_qp = std::abs(fobj_cache - objective_constant_);
+      return options_.tol_gap_abs +
+             std::min(options_.tol_gap * f_qp, options_.tol_gap_objective * f);
+    };
     const bool ok_p = summary_.primal_residual <= options_.tol_primal;
     const bool ok_d = summary_.dual_residual <= options_.tol_dual;
     if (ok_p && ok_d && gap <= gap_bound()) return finish(SolveStatus::kSolved);

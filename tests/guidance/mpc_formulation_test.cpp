@@ -166,27 +166,56 @@ TEST(MpcFormulation, RecedingHorizonWarmEqualsColdAndAllocatesNothing) {
   }
 }
 
-TEST(MpcFormulation, ThesisTbvpObjectiveWithinOneMillionthOfTheOptimum) {
-  // J* of tbvp-thesis-N150 is 1.1e-5, so the accuracy target (J
-  // within 1e-6 relative) is a 1e-11 absolute bound: the gap test must be
-  // relative to |J|, not to 1 + |J|. Compared, along the first 12 samples of
-  // the receding-horizon run, with solves at a gap of 1e-16.
-  const StandardProblem sp("tbvp-thesis-N150");
+class StandardRun : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(StandardRun, ObjectiveWithinOneMillionthOfTheOptimumAlongTheRun) {
+  // The accuracy target, J within 1e-6 (relative) of the optimum, on
+  // the cold and the warm solves of the receding-horizon run, against solves
+  // at a gap of 1e-16, plus the absolute floor of the gap test (1e-11): the
+  // TBVPs end at J* ~ 1e-33, and a tracking run that sits on its reference
+  // ends at J* ~ 1e-6 (the solver's gap test must then refer to J with its
+  // constant, not to the QP part ~ -1e3: 3.7e-6 relative error before). The
+  // samples: every 15th step and the last five, where J* is smallest.
+  const StandardProblem sp(GetParam());
   MpcFormulation f = sp.initial();
   quadgnc::opt::MpcQpOptions tight;
   tight.tol_gap = tight.tol_gap_abs = 1e-16;
   tight.tol_dual = tight.tol_primal = 1e-12;
   tight.max_iterations = 200;
-  MpcGuidanceSolver ref, fast;
+  MpcGuidanceSolver ref, cold, warm;
   ref.setup(f, tight);
-  fast.setup(f);
-  for (int i = 0; i < 12; ++i) {
-    ASSERT_EQ(ref.solve(f).status, SolveStatus::kSolved) << "step " << i;
-    ASSERT_EQ(fast.solve(f).status, SolveStatus::kSolved) << "step " << i;
-    EXPECT_LE(std::abs(fast.objective() - ref.objective()), 1e-6 * ref.objective()) << "step " << i;
-    ASSERT_TRUE(sp.advance(f, ref.acceleration(0)));
+  cold.setup(f);
+  warm.setup(f);
+  const int steps = sp.run_length();
+  int checked = 0;
+  std::vector<Vector3d> plan;
+  for (int i = 0; i < steps; ++i) {
+    ASSERT_EQ(warm.solve(f, i > 0).status, SolveStatus::kSolved) << "step " << i;
+    if (i % 15 == 0 || i >= steps - 5) {
+      ASSERT_EQ(ref.solve(f).status, SolveStatus::kSolved) << "step " << i;
+      ASSERT_EQ(cold.solve(f).status, SolveStatus::kSolved) << "step " << i;
+      const double J = ref.objective();
+      const double bound = 1e-6 * std::abs(J) + 1e-11;
+      EXPECT_LE(std::abs(cold.objective() - J), bound) << "cold, step " << i;
+      EXPECT_LE(std::abs(warm.objective() - J), bound) << "warm, step " << i;
+      // J is the formulation's objective of the returned plan, constant included.
+      cold.accelerations(plan);
+      EXPECT_NEAR(cold.objective(), formulation_objective(f, plan), 1e-9 * (1.0 + std::abs(J)))
+          << "step " << i;
+      ++checked;
+    }
+    if (!sp.advance(f, warm.acceleration(0))) break;
   }
+  EXPECT_GE(checked, 10);
 }
+
+INSTANTIATE_TEST_SUITE_P(MpcFormulation, StandardRun, ::testing::ValuesIn(StandardProblem::Names()),
+                         [](const auto& info) {
+                           std::string n = info.param;
+                           for (char& c : n)
+                             if (c == '-') c = '_';
+                           return n;
+                         });
 
 TEST(MpcFormulation, ShrinkingTbvpKeepsArrivalTime) {
   const StandardProblem sp("tbvp-tilt-N150");

@@ -854,7 +854,7 @@ TEST(MpcQp, InvalidInputThrowsInputErrorNamingTheField) {
   }
   for (double MpcQpOptions::*field :
        {&MpcQpOptions::projection_floor, &MpcQpOptions::warm_floor, &MpcQpOptions::tol_gap_abs,
-        &MpcQpOptions::fold_condition_limit}) {
+        &MpcQpOptions::tol_gap_objective, &MpcQpOptions::fold_condition_limit}) {
     MpcQpOptions bad;
     bad.*field = 0.0;
     EXPECT_FALSE(bad.validate().empty());

@@ -98,9 +98,14 @@ struct MpcQpOptions {
   double time_limit_us = 0.0;  ///< wall-clock budget per solve; 0 = none.
   double tol_primal = 1e-9;    ///< inf-norm of dynamics, bound and terminal residuals.
   double tol_dual = 1e-8;      ///< inf-norm of stationarity / (1 + |linear cost|_inf).
-  // Gap test: t'lambda <= tol_gap_abs + tol_gap |objective|; the gap bounds
-  // the objective error (tbvp-thesis-N150, J* = 1.1e-5: at most 1e-6 relative).
-  double tol_gap = 1e-10;               ///< relative part of the complementarity test.
+  // Gap test: t'lambda <= tol_gap_abs + min(tol_gap |f_qp|, tol_gap_objective
+  // |f|), f_qp the objective without its constant (set_objective_constant), f
+  // with it. With the primal and dual residuals met, the gap bounds the
+  // objective error f - f*: |f - f*| <= 1e-7 |f| + 1e-11, inside the 1e-6
+  // relative target for |f*| >= 1e-5 (tbvp-thesis-N150: J* = 1.1e-5; a
+  // tracking run on its reference: J ~ 1e-6 against f_qp ~ -1e3).
+  double tol_gap = 1e-10;               ///< relative to the QP part of the objective.
+  double tol_gap_objective = 1e-7;      ///< relative to the objective with its constant.
   double tol_gap_abs = 1e-11;           ///< absolute part of the complementarity test.
   double fraction_to_boundary = 0.995;  ///< step stays this fraction inside the cone.
   double regularization = 1e-11;        ///< added to the diagonal of each Re_k (singular R).
@@ -199,6 +204,12 @@ class MpcQpSolver {
   void set_soft_state_weights(int k, const StateVec& weight);
   void set_terminal_constraint(const MatTX& C, const VecT& d);
   void set_terminal_target(const VecT& d);
+  /// Constant added to the objective (0 after setup): the terms of the
+  /// caller's objective that no variable touches (|reference|^2 of a tracking
+  /// cost). It changes no iterate, but the reported objective and the
+  /// relative gap test then refer to the caller's value: a tracking run near
+  /// its reference has J ~ 1e-6 while the QP part alone is ~ -1e3.
+  void set_objective_constant(double c);
 
   /// Solve the current problem. warm_shift < 0: cold start; warm_shift >= 0:
   /// warm start from the previous solution shifted by that many stages (1 in
@@ -219,7 +230,8 @@ class MpcQpSolver {
   [[nodiscard]] InputVec input_lower_multiplier(int k) const;
   [[nodiscard]] InputVec input_upper_multiplier(int k) const;
   [[nodiscard]] VecT terminal_multiplier() const { return tnu_.head(nt_); }
-  /// Objective of the header's convention at the current iterate.
+  /// Objective of the header's convention at the current iterate, plus the
+  /// objective constant.
   [[nodiscard]] double objective() const;
   /// Number of decision variables (N nu + N nx) and of finite bound rows plus
   /// terminal rows of the active horizon.
@@ -369,6 +381,7 @@ class MpcQpSolver {
   InputVec tu_;
   Eigen::VectorXd products_;  // complementarity products (the centring median)
   double lin_scale_ = 1.0;
+  double objective_constant_ = 0.0;
   double term_penalty_ = 0.0;
 };
 
