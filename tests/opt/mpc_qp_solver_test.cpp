@@ -657,6 +657,31 @@ TEST(MpcQp, TerminalFoldGivesTheFullHorizonSolution) {
   }
 }
 
+TEST(MpcQp, ObjectiveConstantShiftsTheObjectiveAndTightensTheGapTest) {
+  // A constant changes no iterate while it does not bind the gap test; a
+  // constant that cancels the optimum (f + c ~ 0) makes the test refer to the
+  // small remainder: the solve continues until |f - f*| is small against it.
+  Mpc p = random_mpc(15, 4, 2, 0, 4242u, true);
+  MpcQpOptions opt;
+  opt.presolve_check = false;
+  MpcQpSolverX plain, shifted, cancel;
+  load(p, plain, opt);
+  load(p, shifted, opt);
+  load(p, cancel, opt);
+  ASSERT_EQ(plain.solve().status, SolveStatus::kSolved);
+  const double f = plain.summary().objective;
+  shifted.set_objective_constant(5.0);
+  ASSERT_EQ(shifted.solve().status, SolveStatus::kSolved);
+  EXPECT_NEAR(shifted.summary().objective, f + 5.0, 1e-12 * (1.0 + std::abs(f)));
+  EXPECT_EQ(shifted.summary().iterations, plain.summary().iterations);
+  cancel.set_objective_constant(-f);
+  const auto& sc = cancel.solve();
+  ASSERT_EQ(sc.status, SolveStatus::kSolved);
+  EXPECT_LE(sc.gap, 1e-11 + 1e-7 * std::abs(sc.objective) + 1e-16);
+  EXPECT_LE(sc.gap, plain.summary().gap);
+  EXPECT_THROW(cancel.set_objective_constant(std::nan("")), quadgnc::InputError);
+}
+
 TEST(MpcQp, EveryColdStartReachesTheSameOptimum) {
   // The projected and centred Newton start (default), the projection without
   // centring, and the plain start (u = 0, x simulated) are three independent
