@@ -174,8 +174,8 @@ TEST_P(StandardRun, ObjectiveWithinOneMillionthOfTheOptimumAlongTheRun) {
   // at a gap of 1e-16, plus the absolute floor of the gap test (1e-11): the
   // TBVPs end at J* ~ 1e-33, and a tracking run that sits on its reference
   // ends at J* ~ 1e-6 (the solver's gap test must then refer to J with its
-  // constant, not to the QP part ~ -1e3: 3.7e-6 relative error before). The
-  // samples: every 15th step and the last five, where J* is smallest.
+  // constant, not to the QP part ~ -1e3: on tracking-thesis-N150-P10 the
+  // former test stopped 2.7e-6 above J* = 0.70). Every sample of the run.
   const StandardProblem sp(GetParam());
   MpcFormulation f = sp.initial();
   quadgnc::opt::MpcQpOptions tight;
@@ -191,7 +191,7 @@ TEST_P(StandardRun, ObjectiveWithinOneMillionthOfTheOptimumAlongTheRun) {
   std::vector<Vector3d> plan;
   for (int i = 0; i < steps; ++i) {
     ASSERT_EQ(warm.solve(f, i > 0).status, SolveStatus::kSolved) << "step " << i;
-    if (i % 15 == 0 || i >= steps - 5) {
+    {
       ASSERT_EQ(ref.solve(f).status, SolveStatus::kSolved) << "step " << i;
       ASSERT_EQ(cold.solve(f).status, SolveStatus::kSolved) << "step " << i;
       const double J = ref.objective();
@@ -206,7 +206,7 @@ TEST_P(StandardRun, ObjectiveWithinOneMillionthOfTheOptimumAlongTheRun) {
     }
     if (!sp.advance(f, warm.acceleration(0))) break;
   }
-  EXPECT_GE(checked, 10);
+  EXPECT_GE(checked, 100);
 }
 
 INSTANTIATE_TEST_SUITE_P(MpcFormulation, StandardRun, ::testing::ValuesIn(StandardProblem::Names()),
