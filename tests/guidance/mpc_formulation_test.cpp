@@ -210,8 +210,8 @@ TEST_P(StandardRun, ObjectiveWithinOneMillionthOfTheOptimumAlongTheRun) {
 }
 
 INSTANTIATE_TEST_SUITE_P(MpcFormulation, StandardRun, ::testing::ValuesIn(StandardProblem::Names()),
-                         [](const auto& info) {
-                           std::string n = info.param;
+                         [](const auto& param_info) {
+                           std::string n = param_info.param;
                            for (char& c : n)
                              if (c == '-') c = '_';
                            return n;
