@@ -934,14 +934,18 @@ bool MpcQpSolver<NX, NU>::factorize(bool boosted) {
       }
     }
   }
-  if (nt_ > 0 && fold_ == 0) {
-    const double reg = (boosted ? 1e-9 : 1e-13) * (1.0 + G_.diagonal().cwiseAbs().maxCoeff());
-    G_.diagonal().array() += reg;
-    for (int i = nt_; i < nx_; ++i) G_(i, i) = 1.0;  // padded rows: nu_i = 0
-    G_llt_.compute(G_);
-    if (G_llt_.info() != Eigen::Success) return false;
-  }
+  if (nt_ > 0 && fold_ == 0 && factor_schur(boosted) < 0.0) return false;
   return true;
+}
+
+template <int NX, int NU>
+double MpcQpSolver<NX, NU>::factor_schur(bool boosted) {
+  Gf_ = G_;
+  const double reg = (boosted ? 1e-9 : 1e-13) * (1.0 + Gf_.diagonal().cwiseAbs().maxCoeff());
+  Gf_.diagonal().array() += reg;
+  for (int i = nt_; i < nx_; ++i) Gf_(i, i) = 1.0;  // padded rows: nu_i = 0
+  G_llt_.compute(Gf_);
+  return G_llt_.info() == Eigen::Success ? reg : -1.0;
 }
 
 template <int NX, int NU>
@@ -957,12 +961,8 @@ bool MpcQpSolver<NX, NU>::try_fold(int k, bool boosted) {
   // tail's G is well conditioned (pivot ratio^2 <= fold_condition_limit); a
   // tail that never is (a short horizon, active bounds near the end) keeps
   // the full-horizon form.
-  Gf_ = G_;
-  const double reg = (boosted ? 1e-9 : 1e-13) * (1.0 + Gf_.diagonal().cwiseAbs().maxCoeff());
-  Gf_.diagonal().array() += reg;
-  for (int i = nt_; i < nx_; ++i) Gf_(i, i) = 1.0;
-  G_llt_.compute(Gf_);
-  if (G_llt_.info() != Eigen::Success) return false;
+  const double reg = factor_schur(boosted);
+  if (reg < 0.0) return false;
   const auto piv = G_llt_.matrixLLT().diagonal().head(nt_);
   // The pivots must come from the tail's inputs, not from the regularisation
   // (a tail without inputs has G = reg I, perfectly conditioned).
@@ -1306,9 +1306,9 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
     const double gap = complementarity_sum();
     summary_.gap = gap;
     summary_.iterations = it;
-    // The gap bounds the objective error: gap <= tol_gap_abs + tol_gap |f|
-    // (relative to |f|, not 1 + |f|: tbvp-thesis-N150 has J* = 1.1e-5). The
-    // objective is evaluated only when the other tests pass.
+    // The gap bounds the objective error (MpcQpOptions::tol_gap and
+    // tol_gap_objective); the objective is evaluated only when the other
+    // tests pass.
     double fobj_cache = std::numeric_limits<double>::quiet_NaN();
     auto abs_objective = [&] {
       if (std::isnan(fobj_cache)) fobj_cache = objective();

@@ -137,7 +137,7 @@ struct MpcQpSummary {
   double primal_residual = -1.0;  ///< inf-norm, absolute (see MpcQpOptions::tol_primal).
   double dual_residual = -1.0;    ///< inf-norm, scaled.
   double gap = -1.0;              ///< sum of complementarity products.
-  double objective = 0.0;         ///< objective of the header's convention (with 1/2).
+  double objective = 0.0;  ///< objective of the header's convention (with 1/2), plus its constant.
   double solve_time_us = 0.0;
   bool warm_started = false;
   /// Stage s from which the last Newton step carried the terminal rows (the
@@ -302,6 +302,9 @@ class MpcQpSolver {
   // from the dx_begin in place.
   void forward_pass(int begin, int end, bool with_nu);
   bool try_fold(int k, bool boosted);  // fold the terminal rows at stage k
+  // G_llt_ <- LLT of the Schur complement G_ + reg I (padded rows 1); returns
+  // reg, or -1 when the factorisation fails.
+  double factor_schur(bool boosted);
   double recover_bound_steps(bool corrector, double sigma_mu);
   void store_affine_products();
   void clear_affine_products();
@@ -365,7 +368,7 @@ class MpcQpSolver {
   // forward passes only (one backward pass per right-hand side).
   std::vector<MatXX> Wk_;
   std::vector<MatUX> Mk_;
-  MatXX G_, Gf_;
+  MatXX G_, Gf_;  // Schur complement (accumulated) and its regularised copy
   Eigen::LLT<MatXX> G_llt_;
   // Fold stage s (0: none): the terminal rows live on stages s..N only, and
   // P_s, p_s hold the folded cost-to-go; fold_dnu0_ = G^{-1} (C dx_N - rterm)
