@@ -233,7 +233,7 @@ void MpcGuidanceSolver::load(const MpcFormulation& f) {
         g * (ref_or_zero(f.pref_m, k).cwiseAbs2() + ref_or_zero(f.vref_mps, k).cwiseAbs2());
     constant_axis += ga * ref_or_zero(f.aref_mps2, k - 1).cwiseAbs2();
   }
-  constant_ = constant_axis.sum();
+  const double constant = constant_axis.sum();
   if (separable_) {
     for (int i = 0; i < 3; ++i) {
       S3& s = m.axis[i];
@@ -283,7 +283,7 @@ void MpcGuidanceSolver::load(const MpcFormulation& f) {
     using M93 = S9::MatXU;
     S9& s = m.coupled;
     s.set_horizon(N);
-    s.set_objective_constant(constant_);
+    s.set_objective_constant(constant);
     const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
     if (dyn_changed || cost_changed) {
       M9 A = M9::Identity();
@@ -365,7 +365,6 @@ const opt::MpcQpSummary& MpcGuidanceSolver::solve(const MpcFormulation& f, bool 
   } else {
     summary_ = impl_->coupled.solve(shift);
   }
-  objective_ = summary_.objective;  // the solver adds constant_ (see load)
   return summary_;
 }
 

@@ -145,8 +145,9 @@ class MpcGuidanceSolver {
   [[nodiscard]] Eigen::Vector3d velocity(int k) const;  ///< k = 0..N
   /// Copies a_0..a_{N-1} into out (resizes out: allocates if it grows).
   void accelerations(std::vector<Eigen::Vector3d>& out) const;
-  /// J of the last solve mapped back from the QP objective (plus soft penalty).
-  [[nodiscard]] double objective() const noexcept { return objective_; }
+  /// J of the last solve: the QP objective with the reference terms that no
+  /// variable touches (the solver's objective constant), soft penalty included.
+  [[nodiscard]] double objective() const noexcept { return summary_.objective; }
   [[nodiscard]] int horizon() const noexcept { return horizon_; }
   [[nodiscard]] bool separable() const noexcept { return separable_; }
   /// QP size of the last loaded problem: decision variables (N*(nx+nu) summed
@@ -159,8 +160,6 @@ class MpcGuidanceSolver {
   struct Impl;
   std::unique_ptr<Impl> impl_;
   opt::MpcQpSummary summary_;
-  double objective_ = 0.0;
-  double constant_ = 0.0;
   int horizon_ = 0;
   bool separable_ = false;
 };
