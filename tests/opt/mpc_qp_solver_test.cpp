@@ -33,6 +33,21 @@ struct Mpc {
   VectorXd d, x0;
 };
 
+// Simulates the inputs u from x0, widens the hard state boxes to contain the
+// trajectory and puts the terminal target at its end point: p is feasible.
+void make_feasible(Mpc& p, const std::vector<VectorXd>& u) {
+  VectorXd x = p.x0;
+  for (int k = 0; k < p.N; ++k) {
+    x = p.A[k] * x + p.B[k] * u[k] + p.c[k];
+    for (int i = 0; i < p.nx; ++i) {
+      if (p.w[k + 1](i) > 0.0) continue;  // soft rows may stay violated
+      p.xlb[k + 1](i) = std::min(p.xlb[k + 1](i), x(i) - 0.05);
+      p.xub[k + 1](i) = std::max(p.xub[k + 1](i), x(i) + 0.05);
+    }
+  }
+  p.d = p.C * x;
+}
+
 Mpc random_mpc(int N, int nx, int nu, int nt, unsigned seed, bool bounds, bool soft = false) {
   std::mt19937 gen(seed);
   std::normal_distribution<double> nd(0.0, 1.0);
@@ -86,25 +101,16 @@ Mpc random_mpc(int N, int nx, int nu, int nt, unsigned seed, bool bounds, bool s
   }
   p.C = rnd(nt, nx);
   p.x0 = 0.2 * rnd(nx, 1);
-  // Feasible by construction: an input sequence inside the input box is
-  // simulated, the hard state boxes are widened to contain its trajectory and
-  // the terminal target is its end point.
-  VectorXd x = p.x0;
+  // Feasible by construction: an input sequence inside the input box.
+  std::vector<VectorXd> u(N, VectorXd(nu));
   for (int k = 0; k < N; ++k) {
-    VectorXd u(nu);
     for (int i = 0; i < nu; ++i) {
       const double lo = std::isfinite(p.ulb[k](i)) ? p.ulb[k](i) : -1.0;
       const double hi = std::isfinite(p.uub[k](i)) ? p.uub[k](i) : 1.0;
-      u(i) = lo + (hi - lo) * ud(gen);
-    }
-    x = p.A[k] * x + p.B[k] * u + p.c[k];
-    for (int i = 0; i < nx; ++i) {
-      if (p.w[k + 1](i) > 0.0) continue;  // soft rows may stay violated
-      p.xlb[k + 1](i) = std::min(p.xlb[k + 1](i), x(i) - 0.05);
-      p.xub[k + 1](i) = std::max(p.xub[k + 1](i), x(i) + 0.05);
+      u[k](i) = lo + (hi - lo) * ud(gen);
     }
   }
-  p.d = p.C * x;
+  make_feasible(p, u);
   return p;
 }
 
@@ -610,16 +616,7 @@ TEST(MpcQp, TerminalFoldGivesTheFullHorizonSolution) {
     if (cs.dead_tail > 0) {
       for (int k = cs.N - cs.dead_tail; k < cs.N; ++k) p.B[k].setZero();
       // Re-target the terminal rows on a trajectory of the changed dynamics.
-      VectorXd x = p.x0;
-      for (int k = 0; k < cs.N; ++k) {
-        x = p.A[k] * x + p.B[k] * VectorXd::Zero(cs.nu) + p.c[k];
-        for (int i = 0; i < cs.nx; ++i) {
-          if (p.w[k + 1](i) > 0.0) continue;
-          p.xlb[k + 1](i) = std::min(p.xlb[k + 1](i), x(i) - 0.05);
-          p.xub[k + 1](i) = std::max(p.xub[k + 1](i), x(i) + 0.05);
-        }
-      }
-      p.d = p.C * x;
+      make_feasible(p, std::vector<VectorXd>(cs.N, VectorXd::Zero(cs.nu)));
     }
     MpcQpOptions opt;
     opt.presolve_check = false;
