@@ -361,6 +361,8 @@ const opt::MpcQpSummary& MpcGuidanceSolver::solve(const MpcFormulation& f, bool 
       summary_.objective += a.objective;
       summary_.solve_time_us += a.solve_time_us;
       summary_.warm_started = a.warm_started;
+      summary_.warm_restarted = summary_.warm_restarted || a.warm_restarted;
+      summary_.warm_skipped = summary_.warm_skipped || a.warm_skipped;
     }
   } else {
     summary_ = impl_->coupled.solve(shift);

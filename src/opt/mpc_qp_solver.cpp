@@ -88,6 +88,7 @@ std::string MpcQpOptions::validate() const {
   if (!positive(initial_slack)) return "initial_slack: must be positive and finite";
   if (!positive(projection_floor)) return "projection_floor: must be positive and finite";
   if (!positive(warm_floor)) return "warm_floor: must be positive and finite";
+  if (warm_backoff_limit < 0) return "warm_backoff_limit: must be >= 0";
   if (!positive(divergence_threshold)) return "divergence_threshold: must be positive and finite";
   if (!std::isfinite(fold_condition_limit) || fold_condition_limit < 1.0)
     return "fold_condition_limit: must be finite and >= 1";
@@ -320,6 +321,7 @@ void MpcQpSolver<NX, NU>::setup(const MpcQpDims& dims, const MpcQpOptions& optio
   objective_constant_ = 0.0;
   has_solution_ = false;
   prev_n_ = n_;
+  blocks_ = warm_skip_left_ = 0;
   summary_ = MpcQpSummary{};
 }
 
@@ -1267,8 +1269,20 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
     has_solution_ = summary_.IsSolutionUsable() || s == SolveStatus::kIterationLimit ||
                     s == SolveStatus::kTimeLimit;
     prev_n_ = n_;
+    if (summary_.warm_restarted) {
+      // blocks_ in a row: 1 -> no skip, 2 -> 1, 3 -> 2, 4 -> 4, ... (capped)
+      blocks_ = std::min(blocks_ + 1, 30);
+      warm_skip_left_ = blocks_ < 2 ? 0 : std::min(1 << (blocks_ - 2), options_.warm_backoff_limit);
+    } else if (summary_.warm_started) {
+      blocks_ = 0;
+    }
     return summary_;
   };
+  if (warm_shift >= 0 && has_solution_ && warm_skip_left_ > 0) {
+    --warm_skip_left_;
+    warm_shift = -1;
+    summary_.warm_skipped = true;
+  }
 
   lin_scale_ = 1.0;
   for (int k = 0; k <= n_; ++k) {
@@ -1300,7 +1314,6 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
   const int m = std::max(1, complementarity_count());
   const double tau = options_.fraction_to_boundary;
   double rp_hist[64];
-  bool restarted = false;
   for (int it = 0;; ++it) {
     compute_residuals();
     const double gap = complementarity_sum();
@@ -1391,10 +1404,11 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
     // cold point rather than creeping along the boundary (measured on the
     // tracking-thesis-N150-P10 run: median warm solve 1.97 ms without, 1.74
     // ms with; its shifted multipliers reach 5e3 and the first steps 1e-4).
-    if (summary_.warm_started && options_.warm_restart && !restarted && alpha < 1e-2) {
+    if (summary_.warm_started && options_.warm_restart && !summary_.warm_restarted &&
+        alpha < 1e-2) {
       start_point(-1);
       summary_.warm_started = true;
-      restarted = true;
+      summary_.warm_restarted = true;
     }
   }
 }

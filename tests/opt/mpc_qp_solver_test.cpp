@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "quadgnc/error.hpp"
@@ -763,6 +764,40 @@ TEST(MpcQp, BlockedWarmStartRestartsAndSolves) {
   EXPECT_EQ(solved, 2);
 }
 
+TEST(MpcQp, RepeatedlyBlockedWarmStartsBackOffToColdStarts) {
+  // x0 flips sign before a re-solve, so that the previous solution sits far
+  // from the next optimum and its warm start is blocked (restarted cold).
+  // From the second block in a row the backoff starts the next 1, then 2
+  // (warm_backoff_limit) warm requests cold. A warm start that is not blocked
+  // (the same x0 again) resets the count. Every answer equals a cold solve of
+  // the same problem, and limit 0 tries every warm start.
+  Mpc p = random_mpc(20, 4, 2, 0, 4242, true);
+  MpcQpOptions opt;
+  opt.presolve_check = false;
+  for (int limit : {2, 0}) {
+    opt.warm_backoff_limit = limit;
+    MpcQpSolverX s, cold;
+    load(p, s, opt);
+    load(p, cold, opt);
+    ASSERT_EQ(s.solve().status, SolveStatus::kSolved);
+    std::string pattern;                        // R restarted, S skipped (cold by backoff), W warm
+    const std::string signs = "-+-+-+-+--+-+";  // x0 = sign p.x0 per solve
+    for (std::size_t i = 0; i < signs.size(); ++i) {
+      const VectorXd x0 = (signs[i] == '-' ? -1.0 : 1.0) * p.x0;
+      s.set_initial_state(x0);
+      cold.set_initial_state(x0);
+      const auto& w = s.solve(0);
+      ASSERT_EQ(w.status, SolveStatus::kSolved) << "limit " << limit << " solve " << i;
+      const auto& c = cold.solve();
+      ASSERT_EQ(c.status, SolveStatus::kSolved);
+      EXPECT_NEAR(w.objective, c.objective, 1e-7 * (1.0 + std::abs(c.objective)));
+      EXPECT_FALSE(w.warm_skipped && (w.warm_started || w.warm_restarted));
+      pattern += w.warm_skipped ? 'S' : (w.warm_restarted ? 'R' : 'W');
+    }
+    EXPECT_EQ(pattern, limit == 2 ? "RRSRSSRSSWRRS" : "RRRRRRRRRWRRR");
+  }
+}
+
 TEST(MpcQp, ShrinkingHorizonSolvesTheShorterProblem) {
   // A workspace set up for N = 12 solving its first 8 stages equals a
   // workspace set up for N = 8 (the terminal row moves to stage 8).
@@ -884,6 +919,9 @@ TEST(MpcQp, InvalidInputThrowsInputErrorNamingTheField) {
   MpcQpOptions bad_fold;
   bad_fold.fold_condition_limit = std::numeric_limits<double>::infinity();
   EXPECT_NE(bad_fold.validate().find("fold_condition_limit"), std::string::npos);
+  MpcQpOptions bad_backoff;
+  bad_backoff.warm_backoff_limit = -1;
+  EXPECT_NE(bad_backoff.validate().find("warm_backoff_limit"), std::string::npos);
   EXPECT_TRUE(MpcQpOptions{}.validate().empty());
   EXPECT_THROW((MpcQpSolver<3, 1>{}.setup({.horizon = 3, .nx = 2, .nu = 1})), quadgnc::InputError);
 }

@@ -116,7 +116,14 @@ struct MpcQpOptions {
   bool center_projection = true;     ///< then raise t l of every hard row to the median.
   double warm_floor = 1e-6;          ///< warm start: least slack / multiplier of the shifted point.
   bool warm_restart = true;          ///< a blocked warm start (a step < 1e-2) restarts cold.
-  bool warm_projection = true;       ///< a warm start also takes the projected Newton step.
+  // Warm-start backoff: after a blocked warm start (restarted cold), the next
+  // 1, 2, 4, ... warm requests, at most warm_backoff_limit, start cold, and
+  // then a warm start is tried again; an unblocked one resets the count. A
+  // run whose shifted solutions keep blocking (tracking-thesis-N150-P10: 118
+  // in a row, each costing the projection and one iteration more than a cold
+  // start) then pays that once per probe. 0 = try every warm start.
+  int warm_backoff_limit = 2;
+  bool warm_projection = true;  ///< a warm start also takes the projected Newton step.
   // Terminal rows: fold them into the Riccati recursion over the shortest tail
   // of stages that controls them (see the header comment), rather than carry
   // their sensitivity over the whole horizon.
@@ -140,6 +147,10 @@ struct MpcQpSummary {
   double objective = 0.0;  ///< objective of the header's convention (with 1/2), plus its constant.
   double solve_time_us = 0.0;
   bool warm_started = false;
+  bool warm_restarted = false;  ///< the warm start was blocked and restarted cold.
+  /// A warm start was asked for, but the backoff (MpcQpOptions::
+  /// warm_backoff_limit) started cold.
+  bool warm_skipped = false;
   /// Stage s from which the last Newton step carried the terminal rows (the
   /// tail s..N, MpcQpOptions::fold_terminal); 0 = the whole horizon.
   int terminal_fold_stage = 0;
@@ -320,6 +331,8 @@ class MpcQpSolver {
   int nx_ = 0, nu_ = 0, nt_ = 0, n_ = 0;
   bool has_solution_ = false;
   int prev_n_ = 0;
+  int blocks_ = 0;          // blocked warm starts in a row (probes included)
+  int warm_skip_left_ = 0;  // cold starts still imposed by the backoff
 
   // data
   std::vector<MatXX> A_, Q_;
