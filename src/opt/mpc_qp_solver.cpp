@@ -193,6 +193,7 @@ void MpcQpSolver<NX, NU>::Boxes::resize(int n) {
   ub.setConstant(kInf);
   // Each variable gives at most two rows.
   idx.assign(2 * static_cast<std::size_t>(n), 0);
+  drop.assign(static_cast<std::size_t>(n), 0);
   for (Eigen::VectorXd* v :
        {&sg, &b, &cw, &wd, &t, &l, &s, &e, &dt, &dl, &ds, &de, &r, &rb, &a, &d, &pt, &ps})
     v->setZero(2 * Eigen::Index{n});
@@ -207,12 +208,12 @@ void MpcQpSolver<NX, NU>::Boxes::build(int begin, int end) {
       if ((w(i) > 0.0) != (pass == 1)) continue;
       const bool fl = std::isfinite(lb(i)), fu = std::isfinite(ub(i));
       const double width = (fl && fu) ? ub(i) - lb(i) : kInf;
-      if (fl) {
+      if (fl && (drop[i] & 1U) == 0) {
         idx[m] = i, sg(m) = 1.0, b(m) = lb(i), cw(m) = w(i), wd(m) = width;
         l(m) = ll(i);
         ++m;
       }
-      if (fu) {
+      if (fu && (drop[i] & 2U) == 0) {
         idx[m] = i, sg(m) = -1.0, b(m) = ub(i), cw(m) = w(i), wd(m) = width;
         l(m) = lu(i);
         ++m;
@@ -584,6 +585,17 @@ bool MpcQpSolver<NX, NU>::presolve_infeasible() {
   // tx_ / tx2_ hold the lower / upper corner of an outer box of the reachable
   // set of x_k; an empty intersection with a hard state box, or a terminal
   // row whose interval misses d, proves infeasibility.
+  // With drop_redundant_rows, a state bound side that the box (before its
+  // intersection with the bounds) clears by the margin is marked in
+  // bx_.drop; an infeasible problem keeps every row.
+  const bool mark = options_.drop_redundant_rows;
+  std::fill(bx_.drop.begin(), bx_.drop.end(), 0);
+  summary_.dropped_rows = 0;
+  auto infeasible = [&] {
+    std::fill(bx_.drop.begin(), bx_.drop.end(), 0);
+    summary_.dropped_rows = 0;
+    return true;
+  };
   StateVec lo = x0_, hi = x0_;
   for (int k = 0; k < n_; ++k) {
     const auto ulb = seg_u(bu_.lb, k);
@@ -615,12 +627,19 @@ bool MpcQpSolver<NX, NU>::presolve_infeasible() {
     }
     const int base = (k + 1) * nx_;
     for (int i = 0; i < nx_; ++i) {
+      if (mark) {
+        const double lb = bx_.lb(base + i), ub = bx_.ub(base + i);
+        unsigned char& dr = bx_.drop[static_cast<std::size_t>(base + i)];
+        if (std::isfinite(lb) && tx_(i) > lb + 1e-6 * (1.0 + std::abs(lb))) dr |= 1U;
+        if (std::isfinite(ub) && tx2_(i) < ub - 1e-6 * (1.0 + std::abs(ub))) dr |= 2U;
+        summary_.dropped_rows += (dr & 1U) + (dr >> 1U);
+      }
       if (bx_.w(base + i) == 0.0) {
         tx_(i) = std::max(tx_(i), bx_.lb(base + i));
         tx2_(i) = std::min(tx2_(i), bx_.ub(base + i));
       }
       const double scale = 1.0 + std::max(std::abs(tx_(i)), std::abs(tx2_(i)));
-      if (std::isfinite(scale) && tx_(i) > tx2_(i) + 1e-9 * scale) return true;
+      if (std::isfinite(scale) && tx_(i) > tx2_(i) + 1e-9 * scale) return infeasible();
       if (tx_(i) > tx2_(i)) tx_(i) = tx2_(i) = 0.5 * (tx_(i) + tx2_(i));
     }
     lo = tx_;
@@ -639,7 +658,7 @@ bool MpcQpSolver<NX, NU>::presolve_infeasible() {
       }
     }
     const double scale = 1.0 + std::abs(d_(r));
-    if (d_(r) < l - 1e-9 * scale || d_(r) > h + 1e-9 * scale) return true;
+    if (d_(r) < l - 1e-9 * scale || d_(r) > h + 1e-9 * scale) return infeasible();
   }
   return false;
 }
@@ -687,11 +706,14 @@ void MpcQpSolver<NX, NU>::initialize(int warm_shift) {
   bx_.build(nx_, (n_ + 1) * nx_);
   bu_.build(0, n_ * nu_);
   // Warm: the shifted point keeps its small slacks and multipliers, floored
-  // at warm_floor. Mean warm iterations of the six standard runs (with the
-  // warm projection of start_point): 4.98 3.00 7.84 3.23 3.70 4.00 at 1e-5,
-  // 4.46 2.00 7.52 3.15 3.68 3.99 at 1e-6; at 1e-8 the figure-eight runs
-  // need 2.2 but the tbvp warm starts are blocked (products 1e-8 x slack 33
-  // on the idle rows) and restart cold (11.0).
+  // at warm_floor. With the redundant rows left out (which at floor 1e-8
+  // blocked the tbvp warm starts: products 1e-8 x slack 33 on idle rows), the
+  // floor can sit near the final complementarity; where the active set is
+  // unchanged the warm projection then lands on the solution. Mean warm
+  // iterations of the six standard runs (tbvp, tracking, P10, figure-eight
+  // N30, N10, tilt): 4.46 3.13 7.49 3.15 3.64 3.99 with every row at 1e-6;
+  // without the redundant rows 3.76 2.77 8.14 2.26 2.65 2.77 at 1e-6, 2.56
+  // 1.39 7.73 0.64 0.99 1.72 at 1e-9, 0.90 0.34 7.46 0.36 0.82 0.62 at 1e-12.
   const double floor = warm ? options_.warm_floor : s0;
   auto init_rows = [&](Boxes& B, const Eigen::VectorXd& y) {
     for (int j = 0; j < B.m; ++j) {
@@ -1290,7 +1312,12 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
     if (k < n_) lin_scale_ = std::max(lin_scale_, 1.0 + r_[k].template lpNorm<Eigen::Infinity>());
   }
 
-  if (options_.presolve_check && presolve_infeasible()) {
+  const bool propagate = options_.presolve_check || options_.drop_redundant_rows;
+  if (!propagate) {
+    std::fill(bx_.drop.begin(), bx_.drop.end(), 0);
+    summary_.dropped_rows = 0;
+  }
+  if (propagate && presolve_infeasible() && options_.presolve_check) {
     seg_x(x_, 0) = x0_;
     has_solution_ = false;
     summary_.status = SolveStatus::kPrimalInfeasible;
@@ -1340,6 +1367,23 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
     const bool ok_p = summary_.primal_residual <= options_.tol_primal;
     const bool ok_d = summary_.dual_residual <= options_.tol_dual;
     if (ok_p && ok_d && gap <= gap_bound()) return finish(SolveStatus::kSolved);
+    // A warm start that is blocked (the shifted point sits on the boundary
+    // far from the new solution: a step below 1e-2, a collapsed step, a
+    // failed factorisation, or multipliers the divergence tests would take
+    // for infeasibility) restarts once from the cold point rather than
+    // creeping along the boundary or failing (measured on the
+    // tracking-thesis-N150-P10 run: median warm solve 1.97 ms without, 1.74
+    // ms with; its shifted multipliers reach 5e3 and the first steps 1e-4).
+    // Only the cold iteration reports a failure.
+    const bool can_restart =
+        summary_.warm_started && options_.warm_restart && !summary_.warm_restarted;
+    auto try_restart = [&] {
+      if (!can_restart) return false;
+      start_point(-1);
+      summary_.warm_started = true;
+      summary_.warm_restarted = true;
+      return true;
+    };
     auto near = [&] {
       return summary_.primal_residual <= 1e3 * options_.tol_primal &&
              summary_.dual_residual <= 1e3 * options_.tol_dual && gap <= 1e3 * gap_bound();
@@ -1348,19 +1392,27 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
     // grow without bound while the primal residual stalls (primal infeasible).
     const double zmax = std::max(x_.head((n_ + 1) * nx_).template lpNorm<Eigen::Infinity>(),
                                  u_.head(n_ * nu_).template lpNorm<Eigen::Infinity>());
-    if (!std::isfinite(zmax) || !std::isfinite(gap)) return finish(SolveStatus::kNumericalFailure);
-    if (zmax > options_.divergence_threshold) return finish(SolveStatus::kDualInfeasible);
+    if (!std::isfinite(zmax) || !std::isfinite(gap)) {
+      if (try_restart()) continue;
+      return finish(SolveStatus::kNumericalFailure);
+    }
+    if (zmax > options_.divergence_threshold) {
+      if (try_restart()) continue;
+      return finish(SolveStatus::kDualInfeasible);
+    }
     double ymax = pi_.segment(nx_, n_ * nx_).template lpNorm<Eigen::Infinity>();
     if (nt_ > 0) ymax = std::max(ymax, tnu_.template lpNorm<Eigen::Infinity>());
     if (bx_.m > 0) ymax = std::max(ymax, bx_.l.head(bx_.m).template lpNorm<Eigen::Infinity>());
     if (bu_.m > 0) ymax = std::max(ymax, bu_.l.head(bu_.m).template lpNorm<Eigen::Infinity>());
     rp_hist[it % 64] = summary_.primal_residual;
     if (!ok_p) {
-      if (ymax > options_.divergence_threshold * lin_scale_)
+      const bool diverging = ymax > options_.divergence_threshold * lin_scale_;
+      const bool stalled = it >= 20 && summary_.primal_residual > 0.5 * rp_hist[(it - 10) % 64] &&
+                           ymax > 1e4 * lin_scale_ && gap < 1e-6 * (1.0 + abs_objective());
+      if (diverging || stalled) {
+        if (try_restart()) continue;
         return finish(SolveStatus::kPrimalInfeasible);
-      if (it >= 20 && summary_.primal_residual > 0.5 * rp_hist[(it - 10) % 64] &&
-          ymax > 1e4 * lin_scale_ && gap < 1e-6 * (1.0 + abs_objective()))
-        return finish(SolveStatus::kPrimalInfeasible);
+      }
     }
     if (it >= options_.max_iterations)
       return finish(near() ? SolveStatus::kSolvedInaccurate : SolveStatus::kIterationLimit);
@@ -1370,8 +1422,10 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
     // Predictor (affine scaling) step.
     const double mu = gap / m;
     barrier_terms(false, 0.0);
-    if (!factorize_robust())
+    if (!factorize_robust()) {
+      if (try_restart()) continue;
       return finish(near() ? SolveStatus::kSolvedInaccurate : SolveStatus::kNumericalFailure);
+    }
     solve_newton();
     const double a_aff = std::min(1.0, recover_bound_steps(false, 0.0));
     const double mu_aff = trial_gap(a_aff) / m;
@@ -1391,25 +1445,17 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
       solve_newton();
       alpha = std::min(1.0, tau * recover_bound_steps(true, sigma_c * mu));
     }
-    if (!(alpha > 1e-12))
+    if (!(alpha > 1e-12)) {
+      if (try_restart()) continue;
       return finish(near() ? SolveStatus::kSolvedInaccurate : SolveStatus::kNumericalFailure);
+    }
 #ifdef QUADGNC_OPT_TRACE
     std::fprintf(stderr,
                  "it %d rp %.3e rd %.3e gap %.3e a_aff %.3e sigma %.3e alpha %.3e ymax %.3e\n", it,
                  summary_.primal_residual, summary_.dual_residual, gap, a_aff, sigma, alpha, ymax);
 #endif
     take_step(alpha);
-    // A warm start that is blocked (the shifted point sits on the boundary
-    // far from the new solution: a step below 1e-2) restarts once from the
-    // cold point rather than creeping along the boundary (measured on the
-    // tracking-thesis-N150-P10 run: median warm solve 1.97 ms without, 1.74
-    // ms with; its shifted multipliers reach 5e3 and the first steps 1e-4).
-    if (summary_.warm_started && options_.warm_restart && !summary_.warm_restarted &&
-        alpha < 1e-2) {
-      start_point(-1);
-      summary_.warm_started = true;
-      summary_.warm_restarted = true;
-    }
+    if (alpha < 1e-2) try_restart();
   }
 }
 

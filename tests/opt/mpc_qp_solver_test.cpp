@@ -774,6 +774,11 @@ TEST(MpcQp, RepeatedlyBlockedWarmStartsBackOffToColdStarts) {
   Mpc p = random_mpc(20, 4, 2, 0, 4242, true);
   MpcQpOptions opt;
   opt.presolve_check = false;
+  opt.drop_redundant_rows = false;
+  // Floors at which this problem's flips block every time (at the default
+  // 1e-12 the flip back to -x0 warm starts well).
+  opt.warm_floor = 1e-6;
+  opt.projection_floor = 1.0;
   for (int limit : {2, 0}) {
     opt.warm_backoff_limit = limit;
     MpcQpSolverX s, cold;
@@ -796,6 +801,68 @@ TEST(MpcQp, RepeatedlyBlockedWarmStartsBackOffToColdStarts) {
     }
     EXPECT_EQ(pattern, limit == 2 ? "RRSRSSRSSWRRS" : "RRRRRRRRRWRRR");
   }
+}
+
+TEST(MpcQp, RedundantStateRowsAreLeftOutWithoutChangingTheSolution) {
+  // Double integrator (T = 0.1 s, |u| <= 1, from rest at 0) that tracks
+  // p = 1: |v| <= 0.5 binds from stage 6 on, |p| <= 1e3 never. The reachable
+  // box has |v_k| <= 0.1 k and |p_k| <= 0.005 k^2, so the rows left out are
+  // both position sides at all 30 stages and both velocity sides at stages
+  // 1-4 (|v_5| <= 0.5 touches its bound and stays): 68 rows.
+  Mpc p;
+  p.N = 30, p.nx = 2, p.nu = 1, p.nt = 0;
+  const double T = 0.1;
+  for (int k = 0; k <= p.N; ++k) {
+    p.A.push_back((MatrixXd(2, 2) << 1, T, 0, 1).finished());
+    p.B.push_back((MatrixXd(2, 1) << 0.5 * T * T, T).finished());
+    p.c.push_back(VectorXd::Zero(2));
+    p.Q.push_back((MatrixXd(2, 2) << 10, 0, 0, 0.1).finished());
+    p.R.push_back(MatrixXd::Constant(1, 1, 0.01));
+    p.S.push_back(MatrixXd::Zero(1, 2));
+    p.q.push_back((VectorXd(2) << -10, 0).finished());
+    p.r.push_back(VectorXd::Zero(1));
+    p.xlb.push_back((VectorXd(2) << -1e3, -0.5).finished());
+    p.xub.push_back((VectorXd(2) << 1e3, 0.5).finished());
+    p.ulb.push_back(VectorXd::Constant(1, -1.0));
+    p.uub.push_back(VectorXd::Constant(1, 1.0));
+    p.w.push_back(VectorXd::Zero(2));
+  }
+  p.x0 = VectorXd::Zero(2);
+  MpcQpOptions with, without;
+  without.drop_redundant_rows = false;
+  MpcQpSolverX a, b;
+  load(p, a, with);
+  load(p, b, without);
+  const auto& sa = a.solve();
+  const auto& sb = b.solve();
+  ASSERT_EQ(sa.status, SolveStatus::kSolved) << sa.BriefReport();
+  ASSERT_EQ(sb.status, SolveStatus::kSolved) << sb.BriefReport();
+  EXPECT_EQ(sa.dropped_rows, 68);
+  EXPECT_EQ(sb.dropped_rows, 0);
+  EXPECT_EQ(a.num_constraints(), b.num_constraints());  // the problem's rows
+  EXPECT_NEAR(sa.objective, sb.objective, 1e-9 * (1.0 + std::abs(sb.objective)));
+  double vmax = 0.0;
+  for (int k = 0; k < p.N; ++k) {
+    EXPECT_NEAR(a.input(k)(0), b.input(k)(0), 1e-5) << "k " << k;
+    vmax = std::max(vmax, a.state(k + 1)(1));
+  }
+  EXPECT_NEAR(vmax, 0.5, 1e-9);  // the kept velocity rows do bind
+  // Multipliers of the rows left out are zero, and the KKT conditions of the
+  // whole problem (every row) hold.
+  for (int k = 1; k <= 4; ++k) {
+    EXPECT_EQ(a.state_upper_multiplier(k)(1), 0.0);
+    EXPECT_EQ(a.state_lower_multiplier(k)(0), 0.0);
+  }
+  expect_kkt(p, a, 1e-7);
+  // A warm start recomputes the set from the new x0: from v0 = 0.45 the
+  // upper velocity rows can all be reached, the lower ones (v_k >= 0.45 -
+  // 0.1 k) from stage 10 on: 60 + 9 rows out.
+  p.x0 << 0.0, 0.45;
+  a.set_initial_state(p.x0);
+  const auto& w = a.solve(1);
+  ASSERT_EQ(w.status, SolveStatus::kSolved) << w.BriefReport();
+  EXPECT_EQ(w.dropped_rows, 69);
+  expect_kkt(p, a, 1e-7);
 }
 
 TEST(MpcQp, ShrinkingHorizonSolvesTheShorterProblem) {

@@ -44,7 +44,12 @@
 // well conditioned (a short horizon, inputs missing near the end) keeps the
 // whole-horizon form; Summary::terminal_fold_stage says which was used.
 // Box rows are kept as a compact list of the finite bound sides (built per
-// solve), so a bound at +-infinity costs nothing per iteration; products with
+// solve), so a bound at +-infinity costs nothing per iteration, and neither
+// does a state bound side that the reachable box from x0 clears (presolve,
+// MpcQpOptions::drop_redundant_rows). Such a row cannot change the solution,
+// yet its complementarity product must be driven to ~1e-12 like any other,
+// at most 200x per iteration (the fraction to the boundary): left in, the
+// idle rows set the iteration count of every warm start. Products with
 // a sparse A_k, B_k (at most half dense) run over their nonzeros.
 //
 // Starting points: a cold solve takes one affine Newton step from u = 0 in
@@ -55,8 +60,8 @@
 // tracking-thesis-N150-P10 16 -> 7. A warm solve shifts the previous
 // primal-dual iterate, takes the same projected step if the shifted point
 // misses the dynamics or the terminal rows (floors warm_floor, no centring)
-// and, if its first step is blocked (< 1e-2), restarts once from the cold
-// point.
+// and, if a step is blocked (< 1e-2, or the factorisation fails), restarts
+// once from the cold point.
 //
 // Real-time use: setup() sizes every buffer (allocates); the set_*() updates
 // and solve() allocate nothing. The horizon can be shortened per solve
@@ -110,18 +115,28 @@ struct MpcQpOptions {
   double fraction_to_boundary = 0.995;  ///< step stays this fraction inside the cone.
   double regularization = 1e-11;        ///< added to the diagonal of each Re_k (singular R).
   double initial_slack = 0.1;           ///< cold start: minimum slack and multiplier value.
-  bool presolve_check = true;        ///< interval propagation for infeasibility before iterating.
+  bool presolve_check = true;  ///< interval propagation for infeasibility before iterating.
+  // The same propagation gives an outer box of the states reachable from x0
+  // under the dynamics and the hard bounds: a state bound side outside it
+  // (by 1e-6 (1 + |bound|)) can never be active, and its row is left out of
+  // the iteration (its multiplier is 0). The standard problems have 81-100 %
+  // of their state rows so (velocity bounds of the first seconds, position
+  // bounds far away).
+  bool drop_redundant_rows = true;
   bool newton_initial_point = true;  ///< cold start from one projected Newton step.
-  double projection_floor = 1.0;     ///< least slack / multiplier after that projection.
+  double projection_floor = 5.0;     ///< least slack / multiplier after that projection.
   bool center_projection = true;     ///< then raise t l of every hard row to the median.
-  double warm_floor = 1e-6;          ///< warm start: least slack / multiplier of the shifted point.
+  double warm_floor = 1e-12;         ///< warm start: least slack / multiplier of the shifted point.
   bool warm_restart = true;          ///< a blocked warm start (a step < 1e-2) restarts cold.
-  // Warm-start backoff: after a blocked warm start (restarted cold), the next
-  // 1, 2, 4, ... warm requests, at most warm_backoff_limit, start cold, and
-  // then a warm start is tried again; an unblocked one resets the count. A
-  // run whose shifted solutions keep blocking (tracking-thesis-N150-P10: 118
-  // in a row, each costing the projection and one iteration more than a cold
-  // start) then pays that once per probe. 0 = try every warm start.
+  // Warm-start backoff: from the second blocked warm start in a row (each
+  // restarted cold), the next 1, 2, 4, ... warm requests, at most
+  // warm_backoff_limit, start cold; then a warm start is tried again, and one
+  // that is not blocked resets the count. tracking-thesis-N150-P10 blocks on
+  // its first ~120 samples (each block costs the projection and one iteration
+  // over a cold start): mean warm iterations 7.89 -> 7.49 at limit 2, 7.42 at
+  // 4; the figure-eight N10 run, which blocks for 20 samples and then warm
+  // starts in 3 iterations, 3.68 -> 3.64 at 2 but 3.72 at 4. 0 = try every
+  // warm start.
   int warm_backoff_limit = 2;
   bool warm_projection = true;  ///< a warm start also takes the projected Newton step.
   // Terminal rows: fold them into the Riccati recursion over the shortest tail
@@ -148,6 +163,7 @@ struct MpcQpSummary {
   double solve_time_us = 0.0;
   bool warm_started = false;
   bool warm_restarted = false;  ///< the warm start was blocked and restarted cold.
+  int dropped_rows = 0;         ///< state bound rows left out (MpcQpOptions::drop_redundant_rows).
   /// A warm start was asked for, but the backoff (MpcQpOptions::
   /// warm_backoff_limit) started cold.
   bool warm_skipped = false;
@@ -274,16 +290,17 @@ class MpcQpSolver {
   // sg = +1 (lower, b = lb) or -1 (upper, b = ub), t, l >= 0; soft rows add
   // s >= 0 with multiplier e >= 0 and w - l - e = 0 (hard rows keep s = 0).
   struct Boxes {
-    Eigen::VectorXd lb, ub, w;       // flat bounds, soft weight (0 = hard)
-    Eigen::VectorXd ll, lu;          // flat multipliers (results, warm start)
-    Eigen::VectorXd D, g;            // flat diagonal / gradient of the Newton system
-    int m = 0, nh = 0;               // active rows, hard rows [0, nh)
-    std::vector<int> idx;            // variable index (flat) of each row
-    Eigen::VectorXd sg, b, cw, wd;   // sign, bound, weight, box width
-    Eigen::VectorXd t, l, s, e;      // slacks and multipliers
-    Eigen::VectorXd dt, dl, ds, de;  // steps
-    Eigen::VectorXd r, rb, a, d;     // residuals rho_a, rho_b; Newton dl = a - sg d dy
-    Eigen::VectorXd pt, ps;          // affine products (Mehrotra corrector)
+    Eigen::VectorXd lb, ub, w;        // flat bounds, soft weight (0 = hard)
+    Eigen::VectorXd ll, lu;           // flat multipliers (results, warm start)
+    Eigen::VectorXd D, g;             // flat diagonal / gradient of the Newton system
+    int m = 0, nh = 0;                // active rows, hard rows [0, nh)
+    std::vector<int> idx;             // variable index (flat) of each row
+    std::vector<unsigned char> drop;  // per variable: bit 0 lower, bit 1 upper side redundant
+    Eigen::VectorXd sg, b, cw, wd;    // sign, bound, weight, box width
+    Eigen::VectorXd t, l, s, e;       // slacks and multipliers
+    Eigen::VectorXd dt, dl, ds, de;   // steps
+    Eigen::VectorXd r, rb, a, d;      // residuals rho_a, rho_b; Newton dl = a - sg d dy
+    Eigen::VectorXd pt, ps;           // affine products (Mehrotra corrector)
     void resize(int n);
     void build(int begin, int end);  // compact rows of flat range [begin, end)
     void scatter_multipliers(int begin, int end);
