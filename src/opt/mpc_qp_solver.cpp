@@ -629,7 +629,7 @@ bool MpcQpSolver<NX, NU>::presolve_infeasible() {
     for (int i = 0; i < nx_; ++i) {
       if (mark) {
         const double lb = bx_.lb(base + i), ub = bx_.ub(base + i);
-        unsigned char& dr = bx_.drop[static_cast<std::size_t>(base + i)];
+        unsigned char& dr = bx_.drop[static_cast<std::size_t>(base) + static_cast<std::size_t>(i)];
         if (std::isfinite(lb) && tx_(i) > lb + 1e-6 * (1.0 + std::abs(lb))) dr |= 1U;
         if (std::isfinite(ub) && tx2_(i) < ub - 1e-6 * (1.0 + std::abs(ub))) dr |= 2U;
         summary_.dropped_rows += (dr & 1U) + (dr >> 1U);
