@@ -363,6 +363,7 @@ const opt::MpcQpSummary& MpcGuidanceSolver::solve(const MpcFormulation& f, bool 
       summary_.warm_started = a.warm_started;
       summary_.warm_restarted = summary_.warm_restarted || a.warm_restarted;
       summary_.warm_skipped = summary_.warm_skipped || a.warm_skipped;
+      summary_.dropped_rows += a.dropped_rows;
     }
   } else {
     summary_ = impl_->coupled.solve(shift);
