@@ -125,6 +125,7 @@ void read_guidance(TableReader t, flight::GuidanceSettings& g) {
       t.number("solver_time_limit_us", m.solver_time_limit_us, NumberCheck::kNonNegative);
   m.solver_max_iterations =
       static_cast<int>(t.integer("solver_max_iterations", m.solver_max_iterations, 1, 1000));
+  m.warm_start = t.boolean("warm_start", m.warm_start);
 
   auto poly = t.table("polynomial");
   g.polynomial.t_min_s = poly.number("t_min_s", g.polynomial.t_min_s, NumberCheck::kPositive);

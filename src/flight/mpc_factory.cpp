@@ -65,6 +65,7 @@ guidance::MpcGuidanceConfig mpc_guidance_config(const FlightConfig& c) {
   g.solver.time_limit_us = m.solver_time_limit_us;
   g.horizon_growth = m.horizon_growth;
   g.max_horizon = m.max_horizon;
+  g.warm_start = m.warm_start;
   g.update_budget_us = m.update_budget_us;
   g.yaw_rad = c.target.yaw_rad;
   if (tbvp) {

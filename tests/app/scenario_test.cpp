@@ -36,6 +36,15 @@ TEST(Scenario, ValidScenarioParsesWithDefaults) {
   EXPECT_DOUBLE_EQ(c.guidance.bounds.accel_min_mps2.z(), -9.81);
 }
 
+TEST(Scenario, GuidanceWarmStartKey) {
+  EXPECT_TRUE(parse_scenario(kValid, "test.toml").guidance.mpc.warm_start);
+  const flight::FlightConfig c =
+      parse_scenario(std::string(kValid) + "warm_start = false\n", "test.toml");
+  EXPECT_FALSE(c.guidance.mpc.warm_start);
+  const std::string msg = error_of(std::string(kValid) + "warm_start = 1\n");
+  EXPECT_NE(msg.find("guidance.warm_start"), std::string::npos) << msg;
+}
+
 TEST(Scenario, MissingTargetIsNamed) {
   const std::string msg = error_of("[guidance]\nmethod = 'polynomial'\n");
   EXPECT_NE(msg.find("target.position_m"), std::string::npos) << msg;

@@ -100,5 +100,35 @@ TEST(TrackingFlight, ThesisStepReachesTheReference) {
   EXPECT_LT(r.summary.max_plan_violation, 1e-6);
 }
 
+TEST(TrackingFlight, WarmStartedGuidanceFliesTheColdFlight) {
+  // The same closed-loop flight with the guidance warm started (the default)
+  // and cold: every plan is the same optimum within the solver's tolerance,
+  // so the flown trajectories agree to far below the controller's errors,
+  // and the warm solves take fewer interior-point iterations in all.
+  FlightConfig c;
+  c.name = "thesis-figure8";
+  c.simulation.duration_s = 20.0;
+  c.initial.position_m = Eigen::Vector3d(0.0, 0.0, 2.0);
+  c.guidance.method = GuidanceMethod::kTracking;
+  c.guidance.mpc.preset = "thesis-tracking";
+  c.guidance.mpc.horizon = 30;
+  c.guidance.reference.type = "figure8";
+  ASSERT_TRUE(c.guidance.mpc.warm_start);
+  const FlightResult warm = fly(c);
+  c.guidance.mpc.warm_start = false;
+  const FlightResult cold = fly(c);
+  ASSERT_EQ(warm.samples.size(), cold.samples.size());
+  double dp = 0.0;
+  long it_warm = 0, it_cold = 0;
+  for (std::size_t i = 0; i < warm.samples.size(); ++i) {
+    dp = std::max(dp, (warm.samples[i].p_local - cold.samples[i].p_local).norm());
+    it_warm += warm.samples[i].iterations;
+    it_cold += cold.samples[i].iterations;
+  }
+  EXPECT_LT(dp, 1e-4);
+  EXPECT_EQ(warm.summary.fallbacks, 0);
+  EXPECT_LT(it_warm, it_cold);
+}
+
 }  // namespace
 }  // namespace quadgnc::flight

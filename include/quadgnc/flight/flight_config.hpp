@@ -56,6 +56,7 @@ struct MpcSettings {
   double update_budget_us = 50000.0;  ///< TBVP: stop growing after this much solve time
   double solver_time_limit_us = 0.0;  ///< 0 = no budget
   int solver_max_iterations = 60;
+  bool warm_start = true;  ///< warm start each solve from the previous plan, shifted
 };
 
 struct ReferenceSettings {

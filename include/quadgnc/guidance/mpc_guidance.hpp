@@ -56,10 +56,12 @@ struct MpcGuidanceConfig {
   bool use_reference_acceleration = false;
   double yaw_rad = 0.0;
   double brake_gain_per_s = 1.0;
-  /// Warm start each solve from the previous solution shifted by one stage.
-  /// Off by default: measured on the thesis TBVP, the interior point needs
-  /// more iterations from a shifted (boundary-hugging) iterate than cold.
-  bool warm_start = false;
+  /// Warm start each solve from the previous solution shifted by one stage
+  /// (a blocked warm start restarts cold inside the solver). Off at first,
+  /// when the shifted iterate cost more iterations than a cold start; since
+  /// the solver leaves out redundant rows and floors the shifted point at
+  /// 1e-12, a warm solve of the standard runs costs 3-4.5x less than cold.
+  bool warm_start = true;
   /// When a solve stops without a solution for a reason other than
   /// infeasibility (iteration limit, numerical failure), retry once with
   /// gamma_a raised to this value (0 = no retry). The thesis TBVP cost is
