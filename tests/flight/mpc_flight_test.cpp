@@ -67,16 +67,21 @@ TEST(TbvpFlight, ImpossibleTargetGrowsTheHorizonThenBrakesWithoutCrashing) {
   EXPECT_LT(r.samples.back().v_local.norm(), 0.5);  // it is braking, not flying off
 }
 
-TEST(TrackingFlight, FigureEightHasNoInfeasibleSolve) {
+// The thesis figure-eight (N = 30) tracked from hover at 2 m.
+FlightConfig figure8(double duration_s) {
   FlightConfig c;
   c.name = "thesis-figure8";
-  c.simulation.duration_s = 30.0;
+  c.simulation.duration_s = duration_s;
   c.initial.position_m = Eigen::Vector3d(0.0, 0.0, 2.0);
   c.guidance.method = GuidanceMethod::kTracking;
   c.guidance.mpc.preset = "thesis-tracking";
   c.guidance.mpc.horizon = 30;
   c.guidance.reference.type = "figure8";
-  const FlightResult r = fly(c);
+  return c;
+}
+
+TEST(TrackingFlight, FigureEightHasNoInfeasibleSolve) {
+  const FlightResult r = fly(figure8(30.0));
   EXPECT_EQ(r.summary.infeasible_solves, 0);
   EXPECT_EQ(r.summary.fallbacks, 0);
   EXPECT_LT(r.summary.max_plan_violation, 1e-6);
@@ -105,14 +110,7 @@ TEST(TrackingFlight, WarmStartedGuidanceFliesTheColdFlight) {
   // and cold: every plan is the same optimum within the solver's tolerance,
   // so the flown trajectories agree to far below the controller's errors,
   // and the warm solves take fewer interior-point iterations in all.
-  FlightConfig c;
-  c.name = "thesis-figure8";
-  c.simulation.duration_s = 20.0;
-  c.initial.position_m = Eigen::Vector3d(0.0, 0.0, 2.0);
-  c.guidance.method = GuidanceMethod::kTracking;
-  c.guidance.mpc.preset = "thesis-tracking";
-  c.guidance.mpc.horizon = 30;
-  c.guidance.reference.type = "figure8";
+  FlightConfig c = figure8(20.0);
   ASSERT_TRUE(c.guidance.mpc.warm_start);
   const FlightResult warm = fly(c);
   c.guidance.mpc.warm_start = false;
