@@ -60,8 +60,9 @@
 // tracking-thesis-N150-P10 16 -> 7. A warm solve shifts the previous
 // primal-dual iterate, takes the same projected step if the shifted point
 // misses the dynamics or the terminal rows (floors warm_floor, no centring)
-// and, if a step is blocked (< 1e-2, or the factorisation fails), restarts
-// once from the cold point.
+// and, if a step is blocked (< 1e-2) or the iteration fails (a collapsed
+// step, a failed factorisation, a divergence test), restarts once from the
+// cold point: only a cold iteration reports a failure.
 //
 // Real-time use: setup() sizes every buffer (allocates); the set_*() updates
 // and solve() allocate nothing. The horizon can be shortened per solve
@@ -127,7 +128,7 @@ struct MpcQpOptions {
   double projection_floor = 5.0;     ///< least slack / multiplier after that projection.
   bool center_projection = true;     ///< then raise t l of every hard row to the median.
   double warm_floor = 1e-12;         ///< warm start: least slack / multiplier of the shifted point.
-  bool warm_restart = true;          ///< a blocked warm start (a step < 1e-2) restarts cold.
+  bool warm_restart = true;          ///< a blocked or failing warm start restarts cold.
   // Warm-start backoff: from the second blocked warm start in a row (each
   // restarted cold), the next 1, 2, 4, ... warm requests, at most
   // warm_backoff_limit, start cold; then a warm start is tried again, and one
@@ -155,6 +156,9 @@ struct MpcQpOptions {
 /// Result of the last solve. Fields start at "not run" values.
 struct MpcQpSummary {
   SolveStatus status = SolveStatus::kNotRun;
+  /// Interior-point iterations after the starting point (its projected Newton
+  /// step, one factorisation, is not counted): a warm start whose projection
+  /// lands on the solution reports 0.
   int iterations = 0;
   double primal_residual = -1.0;  ///< inf-norm, absolute (see MpcQpOptions::tol_primal).
   double dual_residual = -1.0;    ///< inf-norm, scaled.
