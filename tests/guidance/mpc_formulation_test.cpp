@@ -271,6 +271,38 @@ TEST(MpcFormulation, SoftBoundsRecoverFromAStartOutsideTheBox) {
   EXPECT_NEAR(s.objective(), formulation_objective(f, a) + pen, 1e-6 * (1 + s.objective()));
 }
 
+TEST(MpcFormulation, SoftBoundedWarmRunIsNotBlocked) {
+  // The thesis tracking step with the bounded variant (soft |v| <= 1.91,
+  // hard |a| <= 0.6), 60 samples of its receding-horizon run. Every warm
+  // solve equals the cold one, none is blocked (restarted cold), and the run
+  // costs less than half the cold iterations: the idle soft rows start from
+  // their shifted multipliers, not from 0.1 w (which blocked 49 of 149).
+  StandardProblem sp("tracking-thesis-N150");
+  MpcFormulation f = sp.initial();
+  f.soft_bounds = true;
+  f.v_max_mps = Vector3d::Constant(1.91);
+  f.v_min_mps = -f.v_max_mps;
+  f.a_max_mps2 = Vector3d::Constant(0.6);
+  f.a_min_mps2 = -f.a_max_mps2;
+  MpcGuidanceSolver warm, cold;
+  warm.setup(f);
+  cold.setup(f);
+  ASSERT_EQ(warm.solve(f, false).status, SolveStatus::kSolved);
+  int it_warm = 0, it_cold = 0;
+  for (int i = 1; i <= 60; ++i) {
+    ASSERT_TRUE(sp.advance(f, warm.acceleration(0)));
+    const auto& w = warm.solve(f, true);
+    ASSERT_EQ(w.status, SolveStatus::kSolved) << "sample " << i << ": " << w.BriefReport();
+    EXPECT_FALSE(w.warm_restarted) << "sample " << i;
+    const auto& c = cold.solve(f, false);
+    ASSERT_EQ(c.status, SolveStatus::kSolved);
+    EXPECT_NEAR(w.objective, c.objective, 1e-6 * std::abs(c.objective)) << "sample " << i;
+    it_warm += w.iterations;
+    it_cold += c.iterations;
+  }
+  EXPECT_LT(2 * it_warm, it_cold);
+}
+
 TEST(MpcFormulation, ValidationNamesTheField) {
   MpcFormulation f = quadgnc::guidance::make_formulation(MpcPreset::kThesisTracking, 10);
   f.a_min_mps2.x() = 50.0;
