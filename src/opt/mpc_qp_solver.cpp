@@ -587,10 +587,8 @@ bool MpcQpSolver<NX, NU>::presolve_infeasible() {
   // row whose interval misses d, proves infeasibility.
   // With drop_redundant_rows, a state bound side that the box (before its
   // intersection with the bounds) clears by the margin is marked in
-  // bx_.drop; an infeasible problem keeps every row.
+  // bx_.drop (cleared by solve()); an infeasible problem keeps every row.
   const bool mark = options_.drop_redundant_rows;
-  std::fill(bx_.drop.begin(), bx_.drop.end(), 0);
-  summary_.dropped_rows = 0;
   auto infeasible = [&] {
     std::fill(bx_.drop.begin(), bx_.drop.end(), 0);
     summary_.dropped_rows = 0;
@@ -1319,11 +1317,9 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
     if (k < n_) lin_scale_ = std::max(lin_scale_, 1.0 + r_[k].template lpNorm<Eigen::Infinity>());
   }
 
+  // Every row is in until the propagation marks the redundant ones.
+  std::fill(bx_.drop.begin(), bx_.drop.end(), 0);
   const bool propagate = options_.presolve_check || options_.drop_redundant_rows;
-  if (!propagate) {
-    std::fill(bx_.drop.begin(), bx_.drop.end(), 0);
-    summary_.dropped_rows = 0;
-  }
   if (propagate && presolve_infeasible() && options_.presolve_check) {
     seg_x(x_, 0) = x0_;
     has_solution_ = false;

@@ -60,7 +60,7 @@ struct MpcGuidanceConfig {
   /// (a blocked warm start restarts cold inside the solver). Off at first,
   /// when the shifted iterate cost more iterations than a cold start; since
   /// the solver leaves out redundant rows and floors the shifted point at
-  /// 1e-12, a warm solve of the standard runs costs 3-4.5x less than cold.
+  /// 1e-12, a warm solve of the standard runs costs 3-4.8x less than cold.
   bool warm_start = true;
   /// When a solve stops without a solution for a reason other than
   /// infeasibility (iteration limit, numerical failure), retry once with

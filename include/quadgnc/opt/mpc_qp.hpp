@@ -321,6 +321,8 @@ class MpcQpSolver {
   template <typename X, typename Y>
   void b_tmul_add(int k, const X& x, Y& y) const;
   void validate_data() const;
+  // Reachable-box propagation: true if it proves infeasibility; with
+  // drop_redundant_rows it also marks the rows that cannot bind (bx_.drop).
   bool presolve_infeasible();
   void initialize(int warm_shift);
   void newton_initial_point();
