@@ -126,6 +126,8 @@ void read_guidance(TableReader t, flight::GuidanceSettings& g) {
   m.solver_max_iterations =
       static_cast<int>(t.integer("solver_max_iterations", m.solver_max_iterations, 1, 1000));
   m.warm_start = t.boolean("warm_start", m.warm_start);
+  m.solver_unconstrained_check =
+      t.boolean("solver_unconstrained_check", m.solver_unconstrained_check);
 
   auto poly = t.table("polynomial");
   g.polynomial.t_min_s = poly.number("t_min_s", g.polynomial.t_min_s, NumberCheck::kPositive);

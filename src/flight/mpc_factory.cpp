@@ -63,6 +63,7 @@ guidance::MpcGuidanceConfig mpc_guidance_config(const FlightConfig& c) {
   f.control_horizon = m.control_horizon.value_or(0);
   g.solver.max_iterations = m.solver_max_iterations;
   g.solver.time_limit_us = m.solver_time_limit_us;
+  g.solver.unconstrained_check = m.solver_unconstrained_check;
   g.horizon_growth = m.horizon_growth;
   g.max_horizon = m.max_horizon;
   g.warm_start = m.warm_start;

@@ -350,6 +350,7 @@ const opt::MpcQpSummary& MpcGuidanceSolver::solve(const MpcFormulation& f, bool 
     summary_ = opt::MpcQpSummary{};
     summary_.status = opt::SolveStatus::kSolved;
     summary_.primal_residual = summary_.dual_residual = summary_.gap = 0.0;
+    summary_.unconstrained_optimum = true;
     for (auto& s : impl_->axis) {
       const auto& a = s.solve(shift);
       if (a.status != opt::SolveStatus::kSolved && summary_.status == opt::SolveStatus::kSolved)
@@ -364,6 +365,7 @@ const opt::MpcQpSummary& MpcGuidanceSolver::solve(const MpcFormulation& f, bool 
       summary_.warm_restarted = summary_.warm_restarted || a.warm_restarted;
       summary_.warm_skipped = summary_.warm_skipped || a.warm_skipped;
       summary_.dropped_rows += a.dropped_rows;
+      summary_.unconstrained_optimum = summary_.unconstrained_optimum && a.unconstrained_optimum;
     }
   } else {
     summary_ = impl_->coupled.solve(shift);

@@ -1258,6 +1258,85 @@ void MpcQpSolver<NX, NU>::newton_initial_point() {
       if (B->t(j) * B->l(j) < mu_med) B->l(j) = mu_med / B->t(j);
 }
 
+// ---- cold start: the equality-constrained optimum, if it meets every bound -----
+template <int NX, int NU>
+bool MpcQpSolver<NX, NU>::unconstrained_optimum() {
+  // A QP whose optimum has no active bound (a smooth move well inside its
+  // envelope: tbvp-tilt-N150) is solved by the equality-constrained QP, one
+  // Newton step from any point. The interior-point iteration needs 6-11
+  // steps for it, because a bound that is close but idle (z >= 0 at the
+  // first stages, slack 4e-4) must still have its complementarity product
+  // driven to ~1e-12.
+  // The step starts from the zero point (x_k = 0 for k >= 1, u = 0), where
+  // the Newton right-hand side is the linear cost and the constant terms:
+  // cheaper than the residuals at the simulated cold point.
+  const int ex = (n_ + 1) * nx_, eu = n_ * nu_;
+  summary_.warm_started = false;
+  x_.head(ex).setZero();
+  seg_x(x_, 0) = x0_;
+  u_.head(eu).setZero();
+  pi_.setZero();
+  tnu_.setZero();
+  bx_.build(nx_, ex);
+  bu_.build(0, eu);
+  for (int k = 0; k < n_; ++k) {
+    seg_x(rdyn_, k) = c_[k];
+    seg_x(hx_, k + 1) = q_[k + 1];
+    seg_u(hu_, k) = r_[k];
+  }
+  auto r0 = seg_x(rdyn_, 0);
+  a_mul_add(0, xs(0), r0);
+  seg_u(hu_, 0).noalias() += S_[0].lazyProduct(xs(0));
+  if (nt_ > 0) rterm_ = d_;
+  bx_.D.head(ex).setZero();
+  bu_.D.head(eu).setZero();
+  if (!factorize_robust()) return false;
+  // Bound multipliers 0 (soft rows: no violation, e = w), slacks exact: the
+  // rows' residuals and complementarity are 0.
+  auto rows = [](Boxes& B, const Eigen::VectorXd& y) {
+    for (int j = 0; j < B.m; ++j) {
+      B.t(j) = B.sg(j) * (y(B.idx[j]) - B.b(j));
+      B.l(j) = 0.0;
+      B.s(j) = 0.0;
+      B.e(j) = j >= B.nh ? B.cw(j) : 0.0;
+    }
+  };
+  // With the terminal rows folded (try_fold) the step is exact only to
+  // rounding in the tail's Schur complement: tbvp-tilt-N150 misses a_{N-1} =
+  // 0 by 1.2e-12 after the multiplier's refinement, which changes nu on the
+  // tail only and so leaves the fold stage's stationarity off by 2.7e-7
+  // (tol_dual 1e-8). One more solve with the same factorisation from the
+  // new point (iterative refinement of the whole KKT system) makes both
+  // exact (9e-16). The plan must arrive that exactly: a shrinking TBVP
+  // carries the arrival error to its last horizons, which have more
+  // terminal rows than inputs. Ends with the residuals of the returned point
+  // computed; the caller's convergence test has the last word.
+  constexpr int kRefinements = 2;
+  for (int pass = 0; pass <= kRefinements; ++pass) {
+    gx_.segment(nx_, ex - nx_) = hx_.segment(nx_, ex - nx_);
+    gu_.head(eu) = hu_.head(eu);
+    solve_newton();
+    // Every finite side in the horizon, the rows that the presolve left out
+    // included (a NaN fails too).
+    for (int i = nx_; i < ex; ++i) {
+      const double y = x_(i) + dx_(i);
+      if (!(y >= bx_.lb(i) && y <= bx_.ub(i))) return false;
+    }
+    for (int i = 0; i < eu; ++i) {
+      const double y = u_(i) + du_(i);
+      if (!(y >= bu_.lb(i) && y <= bu_.ub(i))) return false;
+    }
+    take_primal_step(1.0);
+    rows(bx_, x_);
+    rows(bu_, u_);
+    compute_residuals();
+    if (summary_.primal_residual <= options_.tol_primal &&
+        summary_.dual_residual <= options_.tol_dual)
+      break;
+  }
+  return true;
+}
+
 template <int NX, int NU>
 void MpcQpSolver<NX, NU>::start_point(int warm_shift) {
   initialize(warm_shift);
@@ -1317,17 +1396,6 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
     if (k < n_) lin_scale_ = std::max(lin_scale_, 1.0 + r_[k].template lpNorm<Eigen::Infinity>());
   }
 
-  // Every row is in until the propagation marks the redundant ones.
-  std::fill(bx_.drop.begin(), bx_.drop.end(), 0);
-  const bool propagate = options_.presolve_check || options_.drop_redundant_rows;
-  if (propagate && presolve_infeasible() && options_.presolve_check) {
-    seg_x(x_, 0) = x0_;
-    has_solution_ = false;
-    summary_.status = SolveStatus::kPrimalInfeasible;
-    summary_.solve_time_us = elapsed_us();
-    return summary_;
-  }
-
   // Penalty rho_t/2 |C dx_N - rterm|^2 added to every Newton system: zero on
   // the constraint, so the step and nu are unchanged, but it gives the
   // Riccati recursion curvature along the terminal rows (a singular input
@@ -1340,12 +1408,36 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
       if (k < n_) term_penalty_ = std::max(term_penalty_, R_[k].diagonal().cwiseAbs().maxCoeff());
     }
   }
-  start_point(warm_shift);
-  const int m = std::max(1, complementarity_count());
+  // A cold solve first tries the equality-constrained optimum (all rows in:
+  // a point that meets every bound needs no presolve); when the convergence
+  // test at the top of the loop rejects it, the presolve runs and the
+  // iteration starts from the usual cold point.
+  std::fill(bx_.drop.begin(), bx_.drop.end(), 0);
+  const bool cold = !(warm_shift >= 0 && has_solution_);
+  bool trial = cold && options_.unconstrained_check && unconstrained_optimum();
+  auto presolve_and_start = [&] {
+    // Every row is in until the propagation marks the redundant ones.
+    std::fill(bx_.drop.begin(), bx_.drop.end(), 0);
+    const bool propagate = options_.presolve_check || options_.drop_redundant_rows;
+    if (propagate && presolve_infeasible() && options_.presolve_check) return false;
+    start_point(warm_shift);
+    return true;
+  };
+  auto infeasible = [&]() -> const MpcQpSummary& {
+    seg_x(x_, 0) = x0_;
+    has_solution_ = false;
+    summary_.primal_residual = summary_.dual_residual = summary_.gap = -1.0;
+    summary_.status = SolveStatus::kPrimalInfeasible;
+    summary_.solve_time_us = elapsed_us();
+    return summary_;
+  };
+  if (!trial && !presolve_and_start()) return infeasible();
+  // Rows in the iteration (the presolve may leave some out after a trial).
+  int m = std::max(1, complementarity_count());
   const double tau = options_.fraction_to_boundary;
   double rp_hist[64];
   for (int it = 0;; ++it) {
-    compute_residuals();
+    if (!trial) compute_residuals();  // the trial point comes with its residuals
     const double gap = complementarity_sum();
     summary_.gap = gap;
     summary_.iterations = it;
@@ -1369,7 +1461,17 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
     };
     const bool ok_p = summary_.primal_residual <= options_.tol_primal;
     const bool ok_d = summary_.dual_residual <= options_.tol_dual;
-    if (ok_p && ok_d && gap <= gap_bound()) return finish(SolveStatus::kSolved);
+    if (ok_p && ok_d && gap <= gap_bound()) {
+      summary_.unconstrained_optimum = trial;
+      return finish(SolveStatus::kSolved);
+    }
+    if (trial) {
+      trial = false;
+      if (!presolve_and_start()) return infeasible();
+      m = std::max(1, complementarity_count());
+      it = -1;
+      continue;
+    }
     // A warm start that is blocked (the shifted point sits on the boundary
     // far from the new solution: a step below 1e-2, a collapsed step, a
     // failed factorisation, or multipliers the divergence tests would take

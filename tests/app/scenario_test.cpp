@@ -45,6 +45,15 @@ TEST(Scenario, GuidanceWarmStartKey) {
   EXPECT_NE(msg.find("guidance.warm_start"), std::string::npos) << msg;
 }
 
+TEST(Scenario, GuidanceUnconstrainedCheckKey) {
+  EXPECT_TRUE(parse_scenario(kValid, "test.toml").guidance.mpc.solver_unconstrained_check);
+  const flight::FlightConfig c =
+      parse_scenario(std::string(kValid) + "solver_unconstrained_check = false\n", "test.toml");
+  EXPECT_FALSE(c.guidance.mpc.solver_unconstrained_check);
+  const std::string msg = error_of(std::string(kValid) + "solver_unconstrained_check = 'no'\n");
+  EXPECT_NE(msg.find("guidance.solver_unconstrained_check"), std::string::npos) << msg;
+}
+
 TEST(Scenario, MissingTargetIsNamed) {
   const std::string msg = error_of("[guidance]\nmethod = 'polynomial'\n");
   EXPECT_NE(msg.find("target.position_m"), std::string::npos) << msg;

@@ -20,6 +20,9 @@ arrival_time_s = 2.5
 method = "tbvp"
 preset = "thesis-tbvp"
 solver_max_iterations = 1
+# Some cold solves of this move have no active bound and would end at the
+# unconstrained check (solved, 0 iterations): this test is about the iteration.
+solver_unconstrained_check = false
 [guidance.bounds]
 accel_min_mps2 = -3.0
 accel_max_mps2 = 3.0

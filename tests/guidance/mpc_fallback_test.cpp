@@ -63,6 +63,9 @@ GuidanceInput at_rest(double t, const Vector3d& p = Vector3d(0, 0, 0.5)) {
 TEST(MpcFallback, IterationLimitNeverFliesTheUnsolvedIterateAndBrakes) {
   MpcGuidanceConfig c = tbvp_config();
   c.solver.max_iterations = 1;
+  // This smooth move has no active bound, so the unconstrained check would
+  // solve it before the first iteration; the test is about the iteration.
+  c.solver.unconstrained_check = false;
   MpcGuidance g(c);
   GuidanceInput in = at_rest(0.0);
   in.v_local = Vector3d(0.4, -0.2, 0.1);
@@ -82,7 +85,8 @@ TEST(MpcFallback, IterationLimitNeverFliesTheUnsolvedIterateAndBrakes) {
 
 TEST(MpcFallback, TimeBudgetIsHonouredAndFallsBack) {
   MpcGuidanceConfig c = tbvp_config();
-  c.solver.time_limit_us = 1e-3;  // no interior-point iteration fits
+  c.solver.time_limit_us = 1e-3;         // no interior-point iteration fits
+  c.solver.unconstrained_check = false;  // as above: the test is about the iteration
   MpcGuidance g(c);
   const GuidanceInput in = at_rest(0.0);
   const auto step = g.update(in);

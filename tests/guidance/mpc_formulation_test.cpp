@@ -20,6 +20,7 @@
 namespace {
 using Eigen::Vector3d;
 using quadgnc::guidance::formulation_objective;
+using quadgnc::guidance::formulation_violation;
 using quadgnc::guidance::MpcFormulation;
 using quadgnc::guidance::MpcGuidanceSolver;
 using quadgnc::guidance::MpcPreset;
@@ -134,6 +135,40 @@ TEST(MpcFormulation, SeparableSplitMatchesCoupledSolver) {
   EXPECT_NEAR(split.objective(), coupled.objective(), 1e-7 * (1 + std::abs(split.objective())));
   for (int k = 0; k < f.horizon; ++k)
     EXPECT_LE((split.acceleration(k) - coupled.acceleration(k)).norm(), 1e-5);
+}
+
+TEST(MpcFormulation, TiltMoveHasNoActiveBoundAndEndsAtTheUnconstrainedCheck) {
+  // tbvp-tilt-N150's smooth move stays inside every bound (peak rate 0.078
+  // of 0.1 m/s^2 per sample, z >= 0 idle): each axis ends after the
+  // equality-constrained step. The interior-point iteration (check off) is
+  // the independent path to the same plan. tbvp-thesis-N150 rides its rate
+  // bound, so there the check must fail and the iteration run.
+  for (const std::string name : {"tbvp-tilt-N150", "tbvp-thesis-N150"}) {
+    const bool tilt = name == "tbvp-tilt-N150";
+    const MpcFormulation f = StandardProblem(name).initial();
+    MpcGuidanceSolver on, off;
+    quadgnc::opt::MpcQpOptions o;
+    on.setup(f, o);
+    o.unconstrained_check = false;
+    off.setup(f, o);
+    const auto a = on.solve(f);
+    const auto b = off.solve(f);
+    ASSERT_EQ(a.status, SolveStatus::kSolved) << name;
+    ASSERT_EQ(b.status, SolveStatus::kSolved) << name;
+    EXPECT_EQ(a.unconstrained_optimum, tilt) << name;
+    if (tilt) {
+      EXPECT_EQ(a.iterations, 0);
+    }
+    EXPECT_GE(b.iterations, 5) << name;
+    EXPECT_NEAR(a.objective, b.objective, 1e-7 * std::abs(b.objective)) << name;
+    std::vector<Vector3d> pa, pb;
+    on.accelerations(pa);
+    off.accelerations(pb);
+    EXPECT_LE(formulation_violation(f, pa), 1e-12) << name;
+    EXPECT_NEAR(formulation_objective(f, pa), a.objective, 1e-9 * std::abs(a.objective)) << name;
+    for (int k = 0; k < f.horizon; ++k)
+      EXPECT_LE((pa[k] - pb[k]).norm(), tilt ? 1e-6 : 2e-5) << name << " k " << k;
+  }
 }
 
 TEST(MpcFormulation, RecedingHorizonWarmEqualsColdAndAllocatesNothing) {

@@ -431,7 +431,100 @@ TEST(MpcQp, EqualityOnlyMatchesClosedFormKkt) {
     EXPECT_LE(
         (VectorXd(s.costate(k)) + sol.segment(n + (k - 1) * p.nx, p.nx)).lpNorm<Eigen::Infinity>(),
         1e-7);
-  EXPECT_LE(sum.iterations, 2);  // a pure LQ problem is one Newton step
+  // A pure LQ problem is one Newton step: the unconstrained check ends it.
+  EXPECT_TRUE(sum.unconstrained_optimum);
+  EXPECT_EQ(sum.iterations, 0);
+}
+
+// The problem of random_mpc(bounds = false) with finite bounds around its own
+// equality-constrained optimum z_u (computed by the interior-point iteration,
+// check off): margin > 0 leaves every bound idle (hard and soft rows), margin
+// < 0 on one state row cuts z_u off.
+Mpc boxed_around_unconstrained(int N, int nx, int nu, int nt, unsigned seed, double margin) {
+  Mpc p = random_mpc(N, nx, nu, nt, seed, false);
+  for (auto& Q : p.Q) Q += 0.1 * MatrixXd::Identity(nx, nx);
+  MpcQpSolverX ref;
+  MpcQpOptions opt;
+  opt.unconstrained_check = false;
+  load(p, ref, opt);
+  EXPECT_EQ(ref.solve().status, SolveStatus::kSolved);
+  for (int k = 0; k <= N; ++k) {
+    const VectorXd x = ref.state(k);
+    p.xlb[k] = x.array() - 0.05;
+    p.xub[k] = x.array() + 0.05;
+    if (k >= 1) p.w[k](0) = 2.0;  // one soft row per stage
+    if (k < N) {
+      const VectorXd u = ref.input(k);
+      p.ulb[k] = u.array() - 0.05;
+      p.uub[k] = u.array() + 0.05;
+    }
+  }
+  if (margin < 0.0) p.xub[N / 2](nx - 1) = VectorXd(ref.state(N / 2))(nx - 1) + margin;
+  return p;
+}
+
+TEST(MpcQp, IdleBoundsAreSolvedByTheUnconstrainedCheck) {
+  // Every bound 0.05 away from the equality-constrained optimum: that point
+  // is the optimum with all bound multipliers 0. The check returns it after
+  // one Newton step (iterations 0); the interior-point iteration (check off)
+  // is the independent path to the same point, and the dense reference
+  // confirms the objective.
+  for (unsigned seed = 1; seed <= 4; ++seed) {
+    const int nt = seed % 2 == 0 ? 2 : 0;
+    Mpc p = boxed_around_unconstrained(12, 4, 2, nt, 71u * seed, 0.05);
+    MpcQpSolverX on, off;
+    MpcQpOptions opt;
+    load(p, on, opt);
+    opt.unconstrained_check = false;
+    load(p, off, opt);
+    const auto& a = on.solve();
+    const auto& b = off.solve();
+    ASSERT_EQ(a.status, SolveStatus::kSolved) << a.BriefReport();
+    ASSERT_EQ(b.status, SolveStatus::kSolved) << b.BriefReport();
+    EXPECT_TRUE(a.unconstrained_optimum) << "seed " << seed;
+    EXPECT_EQ(a.iterations, 0);
+    EXPECT_FALSE(b.unconstrained_optimum);
+    EXPECT_GE(b.iterations, 3);  // the iteration needs several steps for idle rows
+    expect_kkt(p, on, 1e-8);
+    VectorXd z;
+    const double fref = dense_solve(dense(p), z);
+    EXPECT_NEAR(a.objective, fref, 1e-7 * (1.0 + std::abs(fref)));
+    EXPECT_NEAR(a.objective, b.objective, 1e-9 * (1.0 + std::abs(fref)));
+    for (int k = 0; k < p.N; ++k) {
+      EXPECT_LE((VectorXd(on.input(k)) - VectorXd(off.input(k))).lpNorm<Eigen::Infinity>(), 1e-6);
+      EXPECT_EQ(VectorXd(on.input_lower_multiplier(k)).lpNorm<Eigen::Infinity>(), 0.0);
+      EXPECT_EQ(VectorXd(on.input_upper_multiplier(k)).lpNorm<Eigen::Infinity>(), 0.0);
+    }
+  }
+}
+
+TEST(MpcQp, ACutOffUnconstrainedOptimumFallsBackToTheIteration) {
+  // One hard state bound 0.05 inside the equality-constrained optimum: the
+  // check must reject it, and the iteration finds the constrained optimum
+  // (that bound active, its multiplier positive).
+  for (unsigned seed = 1; seed <= 4; ++seed) {
+    const int nt = seed % 2 == 0 ? 2 : 0;
+    Mpc p = boxed_around_unconstrained(12, 4, 2, nt, 71u * seed, -0.05);
+    MpcQpSolverX on, off;
+    MpcQpOptions opt;
+    load(p, on, opt);
+    opt.unconstrained_check = false;
+    load(p, off, opt);
+    const auto& a = on.solve();
+    const auto& b = off.solve();
+    ASSERT_EQ(a.status, SolveStatus::kSolved) << a.BriefReport();
+    ASSERT_EQ(b.status, SolveStatus::kSolved) << b.BriefReport();
+    EXPECT_FALSE(a.unconstrained_optimum) << "seed " << seed;
+    EXPECT_GE(a.iterations, 1);
+    expect_kkt(p, on, 1e-7);
+    const int kc = p.N / 2, ic = p.nx - 1;
+    EXPECT_NEAR(VectorXd(on.state(kc))(ic), p.xub[kc](ic), 1e-7);
+    EXPECT_GT(VectorXd(on.state_upper_multiplier(kc))(ic), 1e-6);
+    VectorXd z;
+    const double fref = dense_solve(dense(p), z);
+    EXPECT_NEAR(a.objective, fref, 1e-7 * (1.0 + std::abs(fref)));
+    EXPECT_NEAR(a.objective, b.objective, 1e-8 * (1.0 + std::abs(fref)));
+  }
 }
 
 TEST(MpcQp, DoubleIntegratorMinimumEnergyClosedForm) {
@@ -918,6 +1011,23 @@ TEST(MpcQp, SolveAllocatesNothing) {
   zero_allocations<3, 1>(3, 1, 3);
   zero_allocations<9, 3>(9, 3, 9);
   zero_allocations<Eigen::Dynamic, Eigen::Dynamic>(4, 2, 0);
+}
+
+TEST(MpcQp, UnconstrainedCheckAllocatesNothing) {
+  Mpc p = boxed_around_unconstrained(12, 4, 2, 2, 17, 0.05);
+  MpcQpSolverX s;
+  load(p, s);
+  s.solve();
+  ASSERT_TRUE(s.summary().unconstrained_optimum);
+  quadgnc::test::AllocationScope scope;
+  s.solve();
+  VectorXd ub = p.xub[6];
+  ub(3) -= 0.08;  // 0.03 inside the unconstrained optimum: the check now fails
+  s.set_state_bounds(6, p.xlb[6], ub);
+  s.solve();
+  EXPECT_EQ(scope.count(), 0u);
+  EXPECT_FALSE(s.summary().unconstrained_optimum);
+  EXPECT_EQ(s.summary().status, SolveStatus::kSolved);
 }
 
 TEST(MpcQp, ZeroAllocationsDynamicWithTerminal) {

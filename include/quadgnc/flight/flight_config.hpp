@@ -57,6 +57,9 @@ struct MpcSettings {
   double solver_time_limit_us = 0.0;  ///< 0 = no budget
   int solver_max_iterations = 60;
   bool warm_start = true;  ///< warm start each solve from the previous plan, shifted
+  /// A cold solve first tries the equality-constrained optimum
+  /// (opt::MpcQpOptions::unconstrained_check).
+  bool solver_unconstrained_check = true;
 };
 
 struct ReferenceSettings {

@@ -52,6 +52,15 @@
 // idle rows set the iteration count of every warm start. Products with
 // a sparse A_k, B_k (at most half dense) run over their nonzeros.
 //
+// Unconstrained check: a cold solve first takes one Newton step with every
+// bound row left out (the equality-constrained optimum). When that point
+// meets every bound it is the optimum, with all bound multipliers 0, and the
+// solve ends there (iterations 0, Summary::unconstrained_optimum):
+// tbvp-tilt-N150, a smooth move inside its envelope, 11 iterations -> 0 and
+// 875 -> 92 us. Otherwise that factorisation is lost (+4-6 % instructions
+// on the standard problems that ride a bound) and the iteration starts as
+// below. MpcQpOptions::unconstrained_check turns it off.
+//
 // Starting points: a cold solve takes one affine Newton step from u = 0 in
 // full (dynamics and terminal rows then hold exactly) and floors each bound
 // row's slack and multiplier at projection_floor (Mehrotra's idea per row),
@@ -124,6 +133,13 @@ struct MpcQpOptions {
   // of their state rows so (velocity bounds of the first seconds, position
   // bounds far away).
   bool drop_redundant_rows = true;
+  // Cold solve: first one Newton step with every bound row left out (the
+  // equality-constrained optimum, one factorisation). If that point meets
+  // every bound, it is the optimum with all bound multipliers 0 (the KKT
+  // conditions hold exactly), and the solve ends there with iterations 0 and
+  // Summary::unconstrained_optimum; otherwise the interior-point iteration
+  // starts as usual (cost: that factorisation, ~1/15 of a cold solve).
+  bool unconstrained_check = true;
   bool newton_initial_point = true;  ///< cold start from one projected Newton step.
   double projection_floor = 5.0;     ///< least slack / multiplier after that projection.
   bool center_projection = true;     ///< then raise t l of every hard row to the median.
@@ -168,6 +184,9 @@ struct MpcQpSummary {
   bool warm_started = false;
   bool warm_restarted = false;  ///< the warm start was blocked and restarted cold.
   int dropped_rows = 0;         ///< state bound rows left out (MpcQpOptions::drop_redundant_rows).
+  /// The equality-constrained optimum met every bound (MpcQpOptions::
+  /// unconstrained_check): solved by one Newton step, no bound active.
+  bool unconstrained_optimum = false;
   /// A warm start was asked for, but the backoff (MpcQpOptions::
   /// warm_backoff_limit) started cold.
   bool warm_skipped = false;
@@ -327,6 +346,9 @@ class MpcQpSolver {
   void initialize(int warm_shift);
   void newton_initial_point();
   void start_point(int warm_shift);  // initialize, then the projection on a cold start
+  // Cold point -> the equality-constrained optimum; true (and the rows set to
+  // t = slack, l = 0) if it meets every bound. False leaves a point to discard.
+  bool unconstrained_optimum();
   void compute_residuals();
   void barrier_terms(bool corrector, double sigma_mu);
   bool factorize(bool boosted);  // boosted: regularisation relative to the diagonal
