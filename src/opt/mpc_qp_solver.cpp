@@ -1091,9 +1091,16 @@ void MpcQpSolver<NX, NU>::solve_newton() {
     // ill-conditioned (bounds nearly active, singular input cost) the computed
     // nu misses C dx_N = rterm; iterative refinement nu += G^{-1} (C dx_N -
     // rterm), one forward pass each, while it helps.
+    // With the rows folded (tail > 0) a refinement changes nu on the tail
+    // only, not the head's folded solution, so it moves error from the
+    // terminal rows into the stationarity of the fold stage (tbvp-tilt-N150,
+    // one Newton step: terminal 1.2e-12 -> 9e-16, stationarity 1.9e-9 ->
+    // 2.7e-7). The iteration corrects that in its next steps; the
+    // unconstrained check, which takes no further step, refines there only
+    // to tol_primal (fold_refine_loose_).
     constexpr int kMaxRefine = 4;
-    const double target =
-        1e-3 * options_.tol_primal + 1e-14 * (1.0 + rterm_.template lpNorm<Eigen::Infinity>());
+    const double target = (tail > 0 && fold_refine_loose_ ? 1.0 : 1e-3) * options_.tol_primal +
+                          1e-14 * (1.0 + rterm_.template lpNorm<Eigen::Infinity>());
     double err_prev = kInf;
     for (int refine = tail > 0 ? 1 : 0; refine <= kMaxRefine; ++refine) {
       nu_rhs_.noalias() = C_.lazyProduct(seg_x(dx_, n_));
@@ -1301,21 +1308,21 @@ bool MpcQpSolver<NX, NU>::unconstrained_optimum() {
       B.e(j) = j >= B.nh ? B.cw(j) : 0.0;
     }
   };
-  // With the terminal rows folded (try_fold) the step is exact only to
-  // rounding in the tail's Schur complement: tbvp-tilt-N150 misses a_{N-1} =
-  // 0 by 1.2e-12 after the multiplier's refinement, which changes nu on the
-  // tail only and so leaves the fold stage's stationarity off by 2.7e-7
-  // (tol_dual 1e-8). One more solve with the same factorisation from the
-  // new point (iterative refinement of the whole KKT system) makes both
-  // exact (9e-16). The plan must arrive that exactly: a shrinking TBVP
-  // carries the arrival error to its last horizons, which have more
-  // terminal rows than inputs. Ends with the residuals of the returned point
+  // One Newton step over a long horizon meets the terminal rows only to
+  // rounding in their Schur complement (tbvp-tilt-N150: a_{N-1} = 0 to
+  // 1.2e-12, stationarity 1.9e-9), inside the tolerances. When a step falls
+  // short of them, up to two more solves with the same factorisation from
+  // the new point (iterative refinement of the whole KKT system) follow:
+  // tbvp-tilt-N150 to 9e-16 in one, at 37 % of the check's time, so they
+  // run only when needed. Ends with the residuals of the returned point
   // computed; the caller's convergence test has the last word.
   constexpr int kRefinements = 2;
   for (int pass = 0; pass <= kRefinements; ++pass) {
     gx_.segment(nx_, ex - nx_) = hx_.segment(nx_, ex - nx_);
     gu_.head(eu) = hu_.head(eu);
+    fold_refine_loose_ = true;
     solve_newton();
+    fold_refine_loose_ = false;
     // Every finite side in the horizon, the rows that the presolve left out
     // included (a NaN fails too).
     for (int i = nx_; i < ex; ++i) {

@@ -432,6 +432,7 @@ class MpcQpSolver {
   // P_s, p_s hold the folded cost-to-go; fold_dnu0_ = G^{-1} (C dx_N - rterm)
   // of the tail from dx_s = 0.
   int fold_ = 0;
+  bool fold_refine_loose_ = false;  // terminal refinement to tol_primal only (solve_newton)
   StateVec fold_dnu0_;
   StateVec nu_rhs_;
   // temporaries
