@@ -203,9 +203,13 @@ void MpcQpSolver<NX, NU>::Boxes::resize(int n) {
 template <int NX, int NU>
 void MpcQpSolver<NX, NU>::Boxes::build(int begin, int end) {
   m = 0;
+  bool any_soft = false;
   for (int pass = 0; pass < 2; ++pass) {  // hard rows, then soft rows
+    if (pass == 1 && !any_soft) break;
     for (int i = begin; i < end; ++i) {
-      if ((w(i) > 0.0) != (pass == 1)) continue;
+      const bool soft = w(i) > 0.0;
+      any_soft = any_soft || soft;
+      if (soft != (pass == 1)) continue;
       const bool fl = std::isfinite(lb(i)), fu = std::isfinite(ub(i));
       const double width = (fl && fu) ? ub(i) - lb(i) : kInf;
       if (fl && (drop[i] & 1U) == 0) {

@@ -463,6 +463,19 @@ Mpc boxed_around_unconstrained(int N, int nx, int nu, int nt, unsigned seed, dou
   return p;
 }
 
+// Solves p with the unconstrained check on and off (off: the interior-point
+// iteration from the cold point, an independent path); both must solve.
+void solve_check_on_off(const Mpc& p, MpcQpSolverX& on, MpcQpSolverX& off) {
+  MpcQpOptions opt;
+  load(p, on, opt);
+  opt.unconstrained_check = false;
+  load(p, off, opt);
+  const auto& a = on.solve();
+  const auto& b = off.solve();
+  ASSERT_EQ(a.status, SolveStatus::kSolved) << a.BriefReport();
+  ASSERT_EQ(b.status, SolveStatus::kSolved) << b.BriefReport();
+}
+
 TEST(MpcQp, IdleBoundsAreSolvedByTheUnconstrainedCheck) {
   // Every bound 0.05 away from the equality-constrained optimum: that point
   // is the optimum with all bound multipliers 0. The check returns it after
@@ -473,14 +486,10 @@ TEST(MpcQp, IdleBoundsAreSolvedByTheUnconstrainedCheck) {
     const int nt = seed % 2 == 0 ? 2 : 0;
     Mpc p = boxed_around_unconstrained(12, 4, 2, nt, 71u * seed, 0.05);
     MpcQpSolverX on, off;
-    MpcQpOptions opt;
-    load(p, on, opt);
-    opt.unconstrained_check = false;
-    load(p, off, opt);
-    const auto& a = on.solve();
-    const auto& b = off.solve();
-    ASSERT_EQ(a.status, SolveStatus::kSolved) << a.BriefReport();
-    ASSERT_EQ(b.status, SolveStatus::kSolved) << b.BriefReport();
+    solve_check_on_off(p, on, off);
+    if (::testing::Test::HasFatalFailure()) return;
+    const auto& a = on.summary();
+    const auto& b = off.summary();
     EXPECT_TRUE(a.unconstrained_optimum) << "seed " << seed;
     EXPECT_EQ(a.iterations, 0);
     EXPECT_FALSE(b.unconstrained_optimum);
@@ -506,14 +515,10 @@ TEST(MpcQp, ACutOffUnconstrainedOptimumFallsBackToTheIteration) {
     const int nt = seed % 2 == 0 ? 2 : 0;
     Mpc p = boxed_around_unconstrained(12, 4, 2, nt, 71u * seed, -0.05);
     MpcQpSolverX on, off;
-    MpcQpOptions opt;
-    load(p, on, opt);
-    opt.unconstrained_check = false;
-    load(p, off, opt);
-    const auto& a = on.solve();
-    const auto& b = off.solve();
-    ASSERT_EQ(a.status, SolveStatus::kSolved) << a.BriefReport();
-    ASSERT_EQ(b.status, SolveStatus::kSolved) << b.BriefReport();
+    solve_check_on_off(p, on, off);
+    if (::testing::Test::HasFatalFailure()) return;
+    const auto& a = on.summary();
+    const auto& b = off.summary();
     EXPECT_FALSE(a.unconstrained_optimum) << "seed " << seed;
     EXPECT_GE(a.iterations, 1);
     expect_kkt(p, on, 1e-7);
