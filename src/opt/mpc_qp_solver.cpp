@@ -1422,13 +1422,12 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
   // A cold solve first tries the equality-constrained optimum (all rows in:
   // a point that meets every bound needs no presolve); when the convergence
   // test at the top of the loop rejects it, the presolve runs and the
-  // iteration starts from the usual cold point.
+  // iteration starts from the usual cold point. Every row is in until the
+  // propagation marks the redundant ones.
   std::fill(bx_.drop.begin(), bx_.drop.end(), 0);
   const bool cold = !(warm_shift >= 0 && has_solution_);
   bool trial = cold && options_.unconstrained_check && unconstrained_optimum();
   auto presolve_and_start = [&] {
-    // Every row is in until the propagation marks the redundant ones.
-    std::fill(bx_.drop.begin(), bx_.drop.end(), 0);
     const bool propagate = options_.presolve_check || options_.drop_redundant_rows;
     if (propagate && presolve_infeasible() && options_.presolve_check) return false;
     start_point(warm_shift);
