@@ -531,12 +531,36 @@ double MpcQpSolver<NX, NU>::objective() const {
       f += 0.5 * u.dot(R_[k] * u) + u.dot(S_[k] * x) + r_[k].dot(u);
     }
   }
+  return f + soft_penalty();
+}
+
+template <int NX, int NU>
+double MpcQpSolver<NX, NU>::soft_penalty() const {
+  double f = 0.0;
   for (int i = nx_; i < (n_ + 1) * nx_; ++i) {
     if (bx_.w(i) > 0.0) {
       f += bx_.w(i) * (std::max(0.0, bx_.lb(i) - x_(i)) + std::max(0.0, x_(i) - bx_.ub(i)));
     }
   }
   return f;
+}
+
+template <int NX, int NU>
+double MpcQpSolver<NX, NU>::objective_from_gradient() const {
+  // With h = H z + q_lin (hx_, hu_ of compute_residuals at this point),
+  // 1/2 z'Hz + q_lin'z = 1/2 (z'h + q_lin'z): two dot products per stage
+  // instead of the quadratic forms. x_0 is data, not a variable: its terms
+  // (and the half of u_0'S_0 x_0 that hu_0 does not carry twice) are direct.
+  const auto x0 = xs(0);
+  double f = objective_constant_ + 0.5 * x0.dot(Q_[0] * x0) + q_[0].dot(x0);
+  for (int k = 0; k < n_; ++k) {
+    const auto u = us(k);
+    f += 0.5 * (u.dot(seg_u(hu_, k)) + r_[k].dot(u));
+    const auto x = xs(k + 1);
+    f += 0.5 * (x.dot(seg_x(hx_, k + 1)) + q_[k + 1].dot(x));
+  }
+  f += 0.5 * us(0).dot(S_[0] * x0);
+  return f + soft_penalty();
 }
 
 // ---- products with A_k, B_k (sparse stages use the nonzero lists) -----------
@@ -1371,7 +1395,8 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
   summary_ = MpcQpSummary{};
   if (nx_ == 0) throw InputError("MpcQpSolver", "setup() has not been called");
   auto finish = [&](SolveStatus s) -> const MpcQpSummary& {
-    summary_.objective = objective();
+    // The residuals (and so hx_, hu_) belong to this point on every exit.
+    summary_.objective = objective_from_gradient();
     // Data near overflow can meet the scaled tests with an infinite objective
     // (found by fuzz_solver_input): that is never a usable solution.
     if ((s == SolveStatus::kSolved || s == SolveStatus::kSolvedInaccurate) &&
@@ -1456,7 +1481,7 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
     // tests pass.
     double fobj_cache = std::numeric_limits<double>::quiet_NaN();
     auto abs_objective = [&] {
-      if (std::isnan(fobj_cache)) fobj_cache = objective();
+      if (std::isnan(fobj_cache)) fobj_cache = objective_from_gradient();
       return std::abs(fobj_cache);
     };
     // Two bounds, both enforced: tol_gap relative to the QP part (the scale

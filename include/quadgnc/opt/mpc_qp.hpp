@@ -368,6 +368,10 @@ class MpcQpSolver {
   void take_primal_step(double alpha);  // x, u, costates, terminal multiplier
   void take_step(double alpha);
   double complementarity_sum() const;
+  double soft_penalty() const;  // sum of w x violation over the soft state rows
+  // objective() from the cost gradient of the last compute_residuals(), which
+  // must belong to the current point.
+  double objective_from_gradient() const;
   int complementarity_count() const;
 
   MpcQpDims dims_;
