@@ -1058,7 +1058,7 @@ void MpcQpSolver<NX, NU>::forward_pass(int begin, int end, bool with_nu) {
 }
 
 template <int NX, int NU>
-void MpcQpSolver<NX, NU>::solve_newton() {
+void MpcQpSolver<NX, NU>::solve_newton(bool terminal_to_tol) {
   constexpr bool kSmallNu = NU != Eigen::Dynamic && NU <= 4;
   // One backward pass with the current terminal multiplier nu0:
   // p_N = g_N + C' (nu0 - rho_t rterm) (rho_t: the terminal penalty),
@@ -1125,9 +1125,9 @@ void MpcQpSolver<NX, NU>::solve_newton() {
     // one Newton step: terminal 1.2e-12 -> 9e-16, stationarity 1.9e-9 ->
     // 2.7e-7). The iteration corrects that in its next steps; the
     // unconstrained check, which takes no further step, refines there only
-    // to tol_primal (fold_refine_loose_).
+    // to tol_primal (terminal_to_tol).
     constexpr int kMaxRefine = 4;
-    const double target = (tail > 0 && fold_refine_loose_ ? 1.0 : 1e-3) * options_.tol_primal +
+    const double target = (tail > 0 && terminal_to_tol ? 1.0 : 1e-3) * options_.tol_primal +
                           1e-14 * (1.0 + rterm_.template lpNorm<Eigen::Infinity>());
     double err_prev = kInf;
     for (int refine = tail > 0 ? 1 : 0; refine <= kMaxRefine; ++refine) {
@@ -1306,7 +1306,6 @@ bool MpcQpSolver<NX, NU>::unconstrained_optimum() {
   // the Newton right-hand side is the linear cost and the constant terms:
   // cheaper than the residuals at the simulated cold point.
   const int ex = (n_ + 1) * nx_, eu = n_ * nu_;
-  summary_.warm_started = false;
   x_.head(ex).setZero();
   seg_x(x_, 0) = x0_;
   u_.head(eu).setZero();
@@ -1326,6 +1325,16 @@ bool MpcQpSolver<NX, NU>::unconstrained_optimum() {
   bx_.D.head(ex).setZero();
   bu_.D.head(eu).setZero();
   if (!factorize_robust()) return false;
+  // y + dy inside every finite side of the flat range [begin, end), the rows
+  // that the presolve would leave out included (a NaN fails too).
+  auto within = [](const Boxes& B, const Eigen::VectorXd& y, const Eigen::VectorXd& dy, int begin,
+                   int end) {
+    for (int i = begin; i < end; ++i) {
+      const double v = y(i) + dy(i);
+      if (!(v >= B.lb(i) && v <= B.ub(i))) return false;
+    }
+    return true;
+  };
   // Bound multipliers 0 (soft rows: no violation, e = w), slacks exact: the
   // rows' residuals and complementarity are 0.
   auto rows = [](Boxes& B, const Eigen::VectorXd& y) {
@@ -1348,19 +1357,8 @@ bool MpcQpSolver<NX, NU>::unconstrained_optimum() {
   for (int pass = 0; pass <= kRefinements; ++pass) {
     gx_.segment(nx_, ex - nx_) = hx_.segment(nx_, ex - nx_);
     gu_.head(eu) = hu_.head(eu);
-    fold_refine_loose_ = true;
-    solve_newton();
-    fold_refine_loose_ = false;
-    // Every finite side in the horizon, the rows that the presolve left out
-    // included (a NaN fails too).
-    for (int i = nx_; i < ex; ++i) {
-      const double y = x_(i) + dx_(i);
-      if (!(y >= bx_.lb(i) && y <= bx_.ub(i))) return false;
-    }
-    for (int i = 0; i < eu; ++i) {
-      const double y = u_(i) + du_(i);
-      if (!(y >= bu_.lb(i) && y <= bu_.ub(i))) return false;
-    }
+    solve_newton(/*terminal_to_tol=*/true);
+    if (!within(bx_, x_, dx_, nx_, ex) || !within(bu_, u_, du_, 0, eu)) return false;
     take_primal_step(1.0);
     rows(bx_, x_);
     rows(bu_, u_);

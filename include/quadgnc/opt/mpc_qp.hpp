@@ -346,14 +346,17 @@ class MpcQpSolver {
   void initialize(int warm_shift);
   void newton_initial_point();
   void start_point(int warm_shift);  // initialize, then the projection on a cold start
-  // Cold point -> the equality-constrained optimum; true (and the rows set to
-  // t = slack, l = 0) if it meets every bound. False leaves a point to discard.
+  // The equality-constrained optimum from the zero point; true (and the rows
+  // set to t = slack, l = 0) if it meets every bound. False leaves a point to
+  // discard.
   bool unconstrained_optimum();
   void compute_residuals();
   void barrier_terms(bool corrector, double sigma_mu);
   bool factorize(bool boosted);  // boosted: regularisation relative to the diagonal
   bool factorize_robust();
-  void solve_newton();
+  // terminal_to_tol: with the terminal rows folded, refine their multiplier
+  // only to tol_primal (the unconstrained check; see solve_newton).
+  void solve_newton(bool terminal_to_tol = false);
   // du = K dx + k (+ M dnu), dx+ = A dx + B du + c over stages [begin, end),
   // from the dx_begin in place.
   void forward_pass(int begin, int end, bool with_nu);
@@ -436,7 +439,6 @@ class MpcQpSolver {
   // P_s, p_s hold the folded cost-to-go; fold_dnu0_ = G^{-1} (C dx_N - rterm)
   // of the tail from dx_s = 0.
   int fold_ = 0;
-  bool fold_refine_loose_ = false;  // terminal refinement to tol_primal only (solve_newton)
   StateVec fold_dnu0_;
   StateVec nu_rhs_;
   // temporaries
