@@ -268,6 +268,10 @@ void MpcQpSolver<NX, NU>::setup(const MpcQpDims& dims, const MpcQpOptions& optio
   Q_.assign(N + 1, MatXX::Zero(nx_, nx_));
   R_.assign(N + 1, MatUU::Zero(nu_, nu_));
   S_.assign(N + 1, MatUX::Zero(nu_, nx_));
+  q_nz_.assign(static_cast<std::size_t>(N + 1) * nx_ * nx_, Nz{0, 0, 0.0});
+  s_nz_.assign(static_cast<std::size_t>(N + 1) * nu_ * nx_, Nz{0, 0, 0.0});
+  q_cnt_.assign(N + 1, 0);
+  s_cnt_.assign(N + 1, 0);
   q_.assign(N + 1, StateVec::Zero(nx_));
   r_.assign(N + 1, InputVec::Zero(nu_));
   x0_ = StateVec::Zero(nx_);
@@ -283,6 +287,7 @@ void MpcQpSolver<NX, NU>::setup(const MpcQpDims& dims, const MpcQpOptions& optio
   pi_.setZero(n_states);
   tnu_ = StateVec::Zero(nx_);
   rdyn_.setZero(n_defects);
+  prd_.setZero(n_defects);
   rx_.setZero(n_states);
   ru_.setZero(n_inputs);
   rterm_ = StateVec::Zero(nx_);
@@ -399,6 +404,17 @@ void MpcQpSolver<NX, NU>::set_cost(int k, const MatXX& Q, const MatUU& R, const 
   Q_[k] = 0.5 * (Q + Q.transpose());
   R_[k] = 0.5 * (R + R.transpose());
   S_[k] = S;
+  int nq = 0, ns = 0;
+  Nz* qn = q_nz_.data() + static_cast<std::size_t>(k) * nx_ * nx_;
+  Nz* sn = s_nz_.data() + static_cast<std::size_t>(k) * nu_ * nx_;
+  for (int j = 0; j < nx_; ++j) {
+    for (int i = 0; i < nx_; ++i)
+      if (Q_[k](i, j) != 0.0) qn[nq++] = Nz{i, j, Q_[k](i, j)};
+    for (int i = 0; i < nu_; ++i)
+      if (S(i, j) != 0.0) sn[ns++] = Nz{i, j, S(i, j)};
+  }
+  q_cnt_[k] = nq;
+  s_cnt_[k] = ns;
   set_linear_cost(k, q, r);
 }
 
@@ -607,6 +623,40 @@ void MpcQpSolver<NX, NU>::b_tmul_add(int k, const X& x, Y& y) const {
                       b_cnt_[k], B_[k], x, y);
 }
 
+// Small fixed sizes keep the dense product: it vectorises, and a few
+// nonzeros save nothing there.
+template <int NX, int NU>
+template <typename X, typename Y>
+[[gnu::always_inline]] inline void MpcQpSolver<NX, NU>::q_mul(int k, const X& x, Y& y) const {
+  constexpr bool kSmall = NX != Eigen::Dynamic && NX <= 4;
+  if (kSmall || 2 * q_cnt_[k] > nx_ * nx_) {
+    y.noalias() = Q_[k].lazyProduct(x);
+  } else {
+    y.setZero();
+    nz_mul_add(q_nz_.data() + static_cast<std::size_t>(k) * nx_ * nx_, q_cnt_[k], x, y);
+  }
+}
+template <int NX, int NU>
+template <typename X, typename Y>
+[[gnu::always_inline]] inline void MpcQpSolver<NX, NU>::s_mul_add(int k, const X& x, Y& y) const {
+  constexpr bool kSmall = NX != Eigen::Dynamic && NX <= 4;
+  if (kSmall || 2 * s_cnt_[k] > nu_ * nx_) {
+    y.noalias() += S_[k].lazyProduct(x);
+  } else {
+    nz_mul_add(s_nz_.data() + static_cast<std::size_t>(k) * nu_ * nx_, s_cnt_[k], x, y);
+  }
+}
+template <int NX, int NU>
+template <typename X, typename Y>
+[[gnu::always_inline]] inline void MpcQpSolver<NX, NU>::s_tmul_add(int k, const X& x, Y& y) const {
+  constexpr bool kSmall = NX != Eigen::Dynamic && NX <= 4;
+  if (kSmall || 2 * s_cnt_[k] > nu_ * nx_) {
+    y.noalias() += S_[k].transpose().lazyProduct(x);
+  } else {
+    nz_tmul_add(s_nz_.data() + static_cast<std::size_t>(k) * nu_ * nx_, s_cnt_[k], x, y);
+  }
+}
+
 // ---- presolve: interval propagation of the reachable box --------------------
 template <int NX, int NU>
 bool MpcQpSolver<NX, NU>::presolve_infeasible() {
@@ -808,9 +858,9 @@ void MpcQpSolver<NX, NU>::compute_residuals() {
   // iteration start from it (barrier_terms).
   for (int k = 1; k <= n_; ++k) {
     auto h = seg_x(hx_, k);
-    h.noalias() = Q_[k].lazyProduct(xs(k));
+    q_mul(k, xs(k), h);
     h += q_[k];
-    if (k < n_) h.noalias() += S_[k].transpose().lazyProduct(us(k));
+    if (k < n_) s_tmul_add(k, us(k), h);
     auto r = seg_x(rx_, k);
     r = h - pis(k);
     if (k < n_) {
@@ -824,7 +874,7 @@ void MpcQpSolver<NX, NU>::compute_residuals() {
   for (int k = 0; k < n_; ++k) {
     auto h = seg_u(hu_, k);
     h.noalias() = R_[k].lazyProduct(us(k));
-    h.noalias() += S_[k].lazyProduct(xs(k));
+    s_mul_add(k, xs(k), h);
     h += r_[k];
     auto r = seg_u(ru_, k);
     r = h;
@@ -1058,7 +1108,7 @@ void MpcQpSolver<NX, NU>::forward_pass(int begin, int end, bool with_nu) {
 }
 
 template <int NX, int NU>
-void MpcQpSolver<NX, NU>::solve_newton(bool terminal_to_tol) {
+void MpcQpSolver<NX, NU>::solve_newton(const NewtonSolve& mode) {
   constexpr bool kSmallNu = NU != Eigen::Dynamic && NU <= 4;
   // One backward pass with the current terminal multiplier nu0:
   // p_N = g_N + C' (nu0 - rho_t rterm) (rho_t: the terminal penalty),
@@ -1072,8 +1122,12 @@ void MpcQpSolver<NX, NU>::solve_newton(bool terminal_to_tol) {
     seg_x(pvec_, n_).noalias() += C_.transpose().lazyProduct(nu_rhs_);
   }
   for (int k = n_ - 1; k >= 0; --k) {
-    tx_ = seg_x(pvec_, k + 1);
-    tx_.noalias() += P_[k + 1].lazyProduct(seg_x(rdyn_, k));
+    // P_{k+1} rdyn_k is the same for every right-hand side of one iteration
+    // (only the barrier part of the gradient changes): the corrector reuses
+    // the predictor's.
+    auto prd = seg_x(prd_, k);
+    if (!mode.same_defects) prd.noalias() = P_[k + 1].lazyProduct(seg_x(rdyn_, k));
+    tx_ = seg_x(pvec_, k + 1) + prd;
     tu_ = seg_u(gu_, k);
     b_tmul_add(k, tx_, tu_);
     auto kk = seg_u(kvec_, k);
@@ -1127,7 +1181,7 @@ void MpcQpSolver<NX, NU>::solve_newton(bool terminal_to_tol) {
     // unconstrained check, which takes no further step, refines there only
     // to tol_primal (terminal_to_tol).
     constexpr int kMaxRefine = 4;
-    const double target = (tail > 0 && terminal_to_tol ? 1.0 : 1e-3) * options_.tol_primal +
+    const double target = (tail > 0 && mode.terminal_to_tol ? 1.0 : 1e-3) * options_.tol_primal +
                           1e-14 * (1.0 + rterm_.template lpNorm<Eigen::Infinity>());
     double err_prev = kInf;
     for (int refine = tail > 0 ? 1 : 0; refine <= kMaxRefine; ++refine) {
@@ -1145,6 +1199,7 @@ void MpcQpSolver<NX, NU>::solve_newton(bool terminal_to_tol) {
   nup_ = tnu_ + dnu_;
   // Costates pi_k = P_k dx_k + p_k + W_k dnu on the tail; at the fold stage
   // and before it, P_k and p_k already hold the folded cost-to-go.
+  if (!mode.costates) return;
   for (int k = 1; k <= n_; ++k) {
     auto pn = seg_x(pip_, k);
     pn = seg_x(pvec_, k);
@@ -1259,7 +1314,7 @@ void MpcQpSolver<NX, NU>::newton_initial_point() {
   }
   barrier_terms(false, 0.0);
   if (!factorize_robust()) return;  // keeps the default point (the loop then reports)
-  solve_newton();
+  solve_newton({});
   recover_bound_steps(false, 0.0);
   take_primal_step(1.0);
   // Each hard row keeps its new slack and multiplier, floored per row (a
@@ -1320,7 +1375,8 @@ bool MpcQpSolver<NX, NU>::unconstrained_optimum() {
   }
   auto r0 = seg_x(rdyn_, 0);
   a_mul_add(0, xs(0), r0);
-  seg_u(hu_, 0).noalias() += S_[0].lazyProduct(xs(0));
+  auto h0 = seg_u(hu_, 0);
+  s_mul_add(0, xs(0), h0);
   if (nt_ > 0) rterm_ = d_;
   bx_.D.head(ex).setZero();
   bu_.D.head(eu).setZero();
@@ -1357,7 +1413,7 @@ bool MpcQpSolver<NX, NU>::unconstrained_optimum() {
   for (int pass = 0; pass <= kRefinements; ++pass) {
     gx_.segment(nx_, ex - nx_) = hx_.segment(nx_, ex - nx_);
     gu_.head(eu) = hu_.head(eu);
-    solve_newton(/*terminal_to_tol=*/true);
+    solve_newton({.terminal_to_tol = true});
     if (!within(bx_, x_, dx_, nx_, ex) || !within(bu_, u_, du_, 0, eu)) return false;
     take_primal_step(1.0);
     rows(bx_, x_);
@@ -1564,7 +1620,7 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
       if (try_restart()) continue;
       return finish(near() ? SolveStatus::kSolvedInaccurate : SolveStatus::kNumericalFailure);
     }
-    solve_newton();
+    solve_newton({.costates = false});
     const double a_aff = std::min(1.0, recover_bound_steps(false, 0.0));
     const double mu_aff = trial_gap(a_aff) / m;
     const double ratio = mu > 0.0 ? mu_aff / mu : 0.0;
@@ -1572,7 +1628,7 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
     // Corrector (Mehrotra) step with the same factorisation.
     store_affine_products();
     barrier_terms(true, sigma * mu);
-    solve_newton();
+    solve_newton({.same_defects = true});
     double alpha = std::min(1.0, tau * recover_bound_steps(true, sigma * mu));
     // Safeguard: when the second-order (Mehrotra) term makes the step increase
     // the complementarity or stall, fall back to a pure centring step.
@@ -1580,7 +1636,7 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
       clear_affine_products();
       const double sigma_c = std::max(sigma, 0.2);
       barrier_terms(true, sigma_c * mu);
-      solve_newton();
+      solve_newton({.same_defects = true});
       alpha = std::min(1.0, tau * recover_bound_steps(true, sigma_c * mu));
     }
     if (!(alpha > 1e-12)) {

@@ -339,6 +339,13 @@ class MpcQpSolver {
   void b_mul_add(int k, const X& x, Y& y) const;
   template <typename X, typename Y>
   void b_tmul_add(int k, const X& x, Y& y) const;
+  // y = Q_k x; y += S_k x, S_k' x (over the nonzeros when below half density).
+  template <typename X, typename Y>
+  void q_mul(int k, const X& x, Y& y) const;
+  template <typename X, typename Y>
+  void s_mul_add(int k, const X& x, Y& y) const;
+  template <typename X, typename Y>
+  void s_tmul_add(int k, const X& x, Y& y) const;
   void validate_data() const;
   // Reachable-box propagation: true if it proves infeasibility; with
   // drop_redundant_rows it also marks the rows that cannot bind (bx_.drop).
@@ -354,9 +361,19 @@ class MpcQpSolver {
   void barrier_terms(bool corrector, double sigma_mu);
   bool factorize(bool boosted);  // boosted: regularisation relative to the diagonal
   bool factorize_robust();
-  // terminal_to_tol: with the terminal rows folded, refine their multiplier
-  // only to tol_primal (the unconstrained check; see solve_newton).
-  void solve_newton(bool terminal_to_tol = false);
+  // What one Newton solve with the current factorisation has to produce.
+  struct NewtonSolve {
+    // With the terminal rows folded, refine their multiplier only to
+    // tol_primal (the unconstrained check; see solve_newton).
+    bool terminal_to_tol = false;
+    // Form the new costates pip_; the predictor needs only dx, du (its step
+    // length and the corrector's second-order term).
+    bool costates = true;
+    // The dynamics defects are those of the previous solve with this
+    // factorisation (the corrector after its predictor): reuse prd_.
+    bool same_defects = false;
+  };
+  void solve_newton(const NewtonSolve& mode);
   // du = K dx + k (+ M dnu), dx+ = A dx + B du + c over stages [begin, end),
   // from the dx_begin in place.
   void forward_pass(int begin, int end, bool with_nu);
@@ -398,6 +415,11 @@ class MpcQpSolver {
   std::vector<Nz> a_nz_, b_nz_;
   std::vector<int> a_cnt_, b_cnt_;
   std::vector<char> sparse_;
+  // Nonzeros of Q_k and S_k (k = 0..N), for the cost gradient of the
+  // residuals: the formulation's stage cost weighs a few states (the
+  // accelerations of a TBVP), so a dense Q_k x_k is mostly zeros.
+  std::vector<Nz> q_nz_, s_nz_;
+  std::vector<int> q_cnt_, s_cnt_;
   MatXX PA_, Yt_;
   MatXU PB_, WtB_, XtU_;
   std::vector<MatUU> R_;
@@ -419,6 +441,7 @@ class MpcQpSolver {
   Eigen::VectorXd rdyn_, rx_, ru_;  // dynamics defect, stationarity (x, u)
   StateVec rterm_;
   Eigen::VectorXd dx_, du_, pip_;  // steps and new costates
+  Eigen::VectorXd prd_;            // P_{k+1} rdyn_k of the last solve (flat, k = 0..N-1)
   StateVec nup_, dnu_;
   std::vector<MatXX> P_;
   std::vector<MatUX> K_;
