@@ -119,7 +119,12 @@ void read_guidance(TableReader t, flight::GuidanceSettings& g) {
   }
   m.soft_bounds = t.boolean("soft_bounds", m.soft_bounds);
   m.horizon_growth = static_cast<int>(t.integer("horizon_growth", m.horizon_growth, 1, 1000));
-  m.max_horizon = static_cast<int>(t.integer("max_horizon", m.max_horizon, 1, 5000));
+  if (auto n = t.integer("max_horizon")) {
+    if (*n < 1 || *n > 5000) {
+      t.fail("max_horizon", "must be in [1, 5000], got " + std::to_string(*n));
+    }
+    m.max_horizon = static_cast<int>(*n);
+  }
   m.update_budget_us = t.number("update_budget_us", m.update_budget_us, NumberCheck::kNonNegative);
   m.solver_time_limit_us =
       t.number("solver_time_limit_us", m.solver_time_limit_us, NumberCheck::kNonNegative);

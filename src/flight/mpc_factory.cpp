@@ -7,6 +7,7 @@
 
 namespace quadgnc::flight {
 namespace {
+constexpr int kDefaultMaxHorizon = 600;  // samples (60 s at the thesis Ts = 0.1 s)
 
 guidance::MpcPreset preset_of(const FlightConfig& c) {
   const std::string& p = c.guidance.mpc.preset;
@@ -65,7 +66,7 @@ guidance::MpcGuidanceConfig mpc_guidance_config(const FlightConfig& c) {
   g.solver.time_limit_us = m.solver_time_limit_us;
   g.solver.unconstrained_check = m.solver_unconstrained_check;
   g.horizon_growth = m.horizon_growth;
-  g.max_horizon = m.max_horizon;
+  g.max_horizon = m.max_horizon.value_or(kDefaultMaxHorizon);
   g.warm_start = m.warm_start;
   g.update_budget_us = m.update_budget_us;
   g.yaw_rad = c.target.yaw_rad;
@@ -84,7 +85,9 @@ guidance::MpcGuidanceConfig mpc_guidance_config(const FlightConfig& c) {
     }
     const int n0 = static_cast<int>(std::lround((g.arrival_time_s - g.departure_time_s) / f.Ts_s));
     f.horizon = n0;
-    g.max_horizon = std::max(g.max_horizon, n0);
+    // Only the default yields to a longer flight: a max_horizon the scenario
+    // sets below the departure-to-arrival horizon is reported by MpcGuidance.
+    if (!m.max_horizon) g.max_horizon = std::max(g.max_horizon, n0);
   } else {
     f.horizon = m.horizon.value_or(150);
     g.reference = make_reference(c);

@@ -159,6 +159,10 @@ TEST(BadInput, TargetTimingAndHorizonCasesNameTheirField) {
       {"max horizon beyond limit",
        "[target]\nposition_m = [1, 1, 1]\n[guidance]\nmethod = \"tbvp\"\nmax_horizon = 5001",
        "guidance.max_horizon"},
+      {"max horizon below the flight",  // 20 s = 200 samples
+       "[target]\nposition_m = [1, 1, 1]\narrival_time_s = 20\n[guidance]\nmethod = \"tbvp\"\n"
+       "max_horizon = 100",
+       "guidance.max_horizon"},
       {"iterations zero",
        "[target]\nposition_m = [1, 1, 1]\n[guidance]\nmethod = \"tbvp\"\nsolver_max_iterations = 0",
        "guidance.solver_max_iterations"},
@@ -211,6 +215,21 @@ TEST(BadInput, TargetTimingAndHorizonCasesNameTheirField) {
     EXPECT_NE(msg.find(c.field), std::string::npos)
         << c.name << ": expected an error naming '" << c.field << "', got '" << msg << "'";
   }
+}
+
+TEST(BadInput, OnlyTheDefaultMaxHorizonYieldsToALongFlight) {
+  // 70 s = 700 samples, beyond the default 600: the default grows to the
+  // flight; an explicit max_horizon is kept as given.
+  const char* base =
+      "[target]\nposition_m = [1, 1, 1]\narrival_time_s = 70\n[guidance]\n"
+      "method = \"tbvp\"\n";
+  const flight::FlightConfig c = parse_scenario(base, "long.toml", ".");
+  EXPECT_EQ(flight::mpc_guidance_config(c).max_horizon, 700);
+  const flight::FlightConfig e =
+      parse_scenario(std::string(base) + "max_horizon = 900\n", "long.toml", ".");
+  EXPECT_EQ(flight::mpc_guidance_config(e).max_horizon, 900);
+  EXPECT_NE(message_of(std::string(base) + "max_horizon = 650\n").find("guidance.max_horizon"),
+            std::string::npos);
 }
 
 TEST(BadInput, ReferenceCsvFilesAreRejectedWithFileAndLine) {

@@ -52,7 +52,9 @@ struct MpcSettings {
   std::optional<std::vector<std::pair<int, int>>> pairs;  ///< axis indices 0=x 1=y 2=z
   bool soft_bounds = false;           ///< penalise instead of forbid state bounds
   int horizon_growth = 10;            ///< TBVP: stages added per infeasible retry
-  int max_horizon = 600;              ///< TBVP: never grow beyond this
+  /// TBVP: never grow beyond this. Unset: 600, or the departure-to-arrival
+  /// horizon if that is longer; a value below that horizon is an error.
+  std::optional<int> max_horizon;
   double update_budget_us = 50000.0;  ///< TBVP: stop growing after this much solve time
   double solver_time_limit_us = 0.0;  ///< 0 = no budget
   int solver_max_iterations = 60;
