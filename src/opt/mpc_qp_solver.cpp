@@ -404,6 +404,8 @@ void MpcQpSolver<NX, NU>::set_cost(int k, const MatXX& Q, const MatUU& R, const 
   Q_[k] = 0.5 * (Q + Q.transpose());
   R_[k] = 0.5 * (R + R.transpose());
   S_[k] = S;
+  set_linear_cost(k, q, r);
+  if constexpr (NX != Eigen::Dynamic && NX <= 4) return;  // dense products only (q_mul)
   int nq = 0, ns = 0;
   Nz* qn = q_nz_.data() + static_cast<std::size_t>(k) * nx_ * nx_;
   Nz* sn = s_nz_.data() + static_cast<std::size_t>(k) * nu_ * nx_;
@@ -415,7 +417,6 @@ void MpcQpSolver<NX, NU>::set_cost(int k, const MatXX& Q, const MatUU& R, const 
   }
   q_cnt_[k] = nq;
   s_cnt_[k] = ns;
-  set_linear_cost(k, q, r);
 }
 
 template <int NX, int NU>
