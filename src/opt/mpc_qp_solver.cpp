@@ -30,6 +30,12 @@ namespace quadgnc::opt {
 
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// A hard box with lb == ub has no interior: its two rows can only meet with
+// both slacks 0, where the barrier terms are infinite and the dual residual
+// is lost in rounding. Its rows are moved apart by this much (relative to
+// the value) on each side, far inside the accuracy of hard bounds (1e-9);
+// their slacks still start at the usual floor.
+constexpr double kFixedBoxPad = 1e-10;
 
 template <typename Derived>
 bool all_finite(const Eigen::MatrixBase<Derived>& m) {
@@ -92,6 +98,8 @@ std::string MpcQpOptions::validate() const {
   if (!positive(divergence_threshold)) return "divergence_threshold: must be positive and finite";
   if (!std::isfinite(fold_condition_limit) || fold_condition_limit < 1.0)
     return "fold_condition_limit: must be finite and >= 1";
+  if (newton_refinement < 0 || newton_refinement > 10)
+    return "newton_refinement: must be in [0, 10]";
   return {};
 }
 
@@ -212,13 +220,14 @@ void MpcQpSolver<NX, NU>::Boxes::build(int begin, int end) {
       if (soft != (pass == 1)) continue;
       const bool fl = std::isfinite(lb(i)), fu = std::isfinite(ub(i));
       const double width = (fl && fu) ? ub(i) - lb(i) : kInf;
+      const double pad = width == 0.0 && !soft ? kFixedBoxPad * (1.0 + std::abs(lb(i))) : 0.0;
       if (fl && (drop[i] & 1U) == 0) {
-        idx[m] = i, sg(m) = 1.0, b(m) = lb(i), cw(m) = w(i), wd(m) = width;
+        idx[m] = i, sg(m) = 1.0, b(m) = lb(i) - pad, cw(m) = w(i), wd(m) = width;
         l(m) = ll(i);
         ++m;
       }
       if (fu && (drop[i] & 2U) == 0) {
-        idx[m] = i, sg(m) = -1.0, b(m) = ub(i), cw(m) = w(i), wd(m) = width;
+        idx[m] = i, sg(m) = -1.0, b(m) = ub(i) + pad, cw(m) = w(i), wd(m) = width;
         l(m) = lu(i);
         ++m;
       }
@@ -295,6 +304,12 @@ void MpcQpSolver<NX, NU>::setup(const MpcQpDims& dims, const MpcQpOptions& optio
   du_.setZero(n_inputs);
   pip_.setZero(n_states);
   nup_ = StateVec::Zero(nx_);
+  for (Eigen::VectorXd* v : {&ex_, &sdx_, &spip_}) v->setZero(n_states);
+  for (Eigen::VectorXd* v : {&eu_, &sdu_}) v->setZero(n_inputs);
+  edyn_.setZero(n_defects);
+  eterm_ = StateVec::Zero(nx_);
+  snup_ = StateVec::Zero(nx_);
+  znu_ = StateVec::Zero(nx_);
   dnu_ = StateVec::Zero(nx_);
   P_.assign(N + 1, MatXX::Zero(nx_, nx_));
   K_.assign(N, MatUX::Zero(nu_, nx_));
@@ -320,7 +335,6 @@ void MpcQpSolver<NX, NU>::setup(const MpcQpDims& dims, const MpcQpOptions& optio
   fold_dnu0_ = StateVec::Zero(nx_);
   nu_rhs_ = StateVec::Zero(nx_);
   AtP_ = MatXX::Zero(nx_, nx_);
-  He_ = MatXX::Zero(nx_, nx_);
   BtP_ = MatUX::Zero(nu_, nx_);
   Ge_ = MatUX::Zero(nu_, nx_);
   Re_ = MatUU::Zero(nu_, nu_);
@@ -1034,8 +1048,11 @@ bool MpcQpSolver<NX, NU>::factorize(bool boosted) {
       }
       add_tprod(Pk, Ge_, K_[k], XtU_);
       Pk.diagonal() += seg_x(bx_.D, k);
-      He_ = Pk.transpose();
-      Pk = 0.5 * (Pk + He_);
+      // Rounding leaves A'PA + Ge'K a few ulps from symmetric; the lower
+      // triangle (the one every Cholesky factor reads) is mirrored up, at a
+      // third of the cost of averaging with the transpose.
+      for (Eigen::Index j = 1; j < Pk.cols(); ++j)
+        for (Eigen::Index i = 0; i < j; ++i) Pk(i, j) = Pk(j, i);
       if (nt_ > 0 && fold_ == 0 && options_.fold_terminal && (n_ - k) * nu_ >= nt_ &&
           try_fold(k, boosted)) {
         fold_ = k;
@@ -1207,6 +1224,71 @@ void MpcQpSolver<NX, NU>::solve_newton(const NewtonSolve& mode) {
     pn.noalias() += P_[k].lazyProduct(seg_x(dx_, k));
     if (nt_ > 0 && k > tail) pn.noalias() += Wk_[k].transpose().lazyProduct(dnu_);
   }
+}
+
+template <int NX, int NU>
+double MpcQpSolver<NX, NU>::refine_newton() {
+  // The Newton system that solve_newton solved, in the new costates pi+ and
+  // terminal multiplier nu+ (D: barrier diagonal, g: Newton gradient):
+  //   (Q_k + D_k) dx_k + S_k' du_k + g_k - pi+_k + A_k' pi+_{k+1} = 0  k = 1..N-1
+  //   (Q_N + D_N) dx_N + g_N - pi+_N + C' nu+ = 0
+  //   (R_k + D_k) du_k + S_k dx_k + g_k + B_k' pi+_{k+1} = 0           k = 0..N-1
+  //   A_k dx_k + B_k du_k + rdyn_k - dx_{k+1} = 0,  C dx_N - rterm = 0
+  // Its residual e at the computed step is the right-hand side of the same
+  // system for the correction (with nu0 = 0): the regularisation of Re_k is
+  // left out of e, so the refinement also removes its bias.
+  const int ex = (n_ + 1) * nx_;
+  double err = 0.0;
+  for (int k = 1; k <= n_; ++k) {
+    auto e = seg_x(ex_, k);
+    q_mul(k, seg_x(dx_, k), e);
+    e += seg_x(bx_.D, k).cwiseProduct(seg_x(dx_, k)) + seg_x(gx_, k) - seg_x(pip_, k);
+    if (k < n_) {
+      s_tmul_add(k, seg_u(du_, k), e);
+      a_tmul_add(k, seg_x(pip_, k + 1), e);
+    } else if (nt_ > 0) {
+      e.noalias() += C_.transpose().lazyProduct(nup_);
+    }
+    err = std::max(err, e.template lpNorm<Eigen::Infinity>());
+  }
+  for (int k = 0; k < n_; ++k) {
+    auto e = seg_u(eu_, k);
+    e.noalias() = R_[k].lazyProduct(seg_u(du_, k));
+    e += seg_u(bu_.D, k).cwiseProduct(seg_u(du_, k)) + seg_u(gu_, k);
+    s_mul_add(k, seg_x(dx_, k), e);
+    b_tmul_add(k, seg_x(pip_, k + 1), e);
+    err = std::max(err, e.template lpNorm<Eigen::Infinity>());
+    auto d = seg_x(edyn_, k);
+    d = seg_x(rdyn_, k) - seg_x(dx_, k + 1);
+    a_mul_add(k, seg_x(dx_, k), d);
+    b_mul_add(k, seg_u(du_, k), d);
+  }
+  if (nt_ > 0) {
+    eterm_ = rterm_;
+    eterm_.noalias() -= C_.lazyProduct(seg_x(dx_, n_));  // C dx + dC = rterm: dC = rterm - C dx
+  }
+  // Solve for the correction with the residual as data (buffers swapped, no
+  // copies), then add the step it corrects.
+  gx_.swap(ex_);
+  gu_.swap(eu_);
+  rdyn_.swap(edyn_);
+  rterm_.swap(eterm_);
+  tnu_.swap(znu_);
+  dx_.swap(sdx_);
+  du_.swap(sdu_);
+  pip_.swap(spip_);
+  snup_ = nup_;
+  solve_newton({});
+  dx_.head(ex) += sdx_.head(ex);
+  du_.head(n_ * nu_) += sdu_.head(n_ * nu_);
+  pip_.head(ex) += spip_.head(ex);
+  nup_ += snup_;
+  gx_.swap(ex_);
+  gu_.swap(eu_);
+  rdyn_.swap(edyn_);
+  rterm_.swap(eterm_);
+  tnu_.swap(znu_);
+  return err;
 }
 
 template <int NX, int NU>
@@ -1626,10 +1708,18 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
     const double mu_aff = trial_gap(a_aff) / m;
     const double ratio = mu > 0.0 ? mu_aff / mu : 0.0;
     const double sigma = std::clamp(ratio * ratio * ratio, 0.0, 1.0);
-    // Corrector (Mehrotra) step with the same factorisation.
+    // Corrector (Mehrotra) step with the same factorisation, refined while
+    // the stationarity is the test that fails (MpcQpOptions::newton_refinement).
+    const bool refine = ok_p && !ok_d;
+    auto refine_step = [&] {
+      if (!refine) return;
+      for (int r = 0; r < options_.newton_refinement; ++r)
+        if (refine_newton() <= 1e-3 * options_.tol_dual * lin_scale_) break;
+    };
     store_affine_products();
     barrier_terms(true, sigma * mu);
     solve_newton({.same_defects = true});
+    refine_step();
     double alpha = std::min(1.0, tau * recover_bound_steps(true, sigma * mu));
     // Safeguard: when the second-order (Mehrotra) term makes the step increase
     // the complementarity or stall, fall back to a pure centring step.
@@ -1638,6 +1728,7 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
       const double sigma_c = std::max(sigma, 0.2);
       barrier_terms(true, sigma_c * mu);
       solve_newton({.same_defects = true});
+      refine_step();
       alpha = std::min(1.0, tau * recover_bound_steps(true, sigma_c * mu));
     }
     if (!(alpha > 1e-12)) {

@@ -835,6 +835,65 @@ TEST(MpcQp, ZeroWidthBoxesFixTheComponent) {
   }
 }
 
+TEST(MpcQp, NewtonRefinementSolvesEveryTerminalProblem) {
+  // 180 random problems with two terminal rows, bounds and (one in three)
+  // soft rows. Near the end the barrier terms reach 1e12 and the dual
+  // residual of an unrefined Newton step can stall above tol_dual: measured
+  // on this build with newton_refinement = 0, one of them ends
+  // solved-inaccurate; with the refinement none does.
+  for (unsigned seed = 1; seed <= 60; ++seed) {
+    for (int variant = 0; variant < 3; ++variant) {
+      Mpc p = random_mpc(12 + 4 * variant, 3 + variant % 2, 2, 2, 1000u + seed, true, variant == 2);
+      MpcQpOptions opt;
+      opt.presolve_check = false;
+      MpcQpSolverX s;
+      load(p, s, opt);
+      const auto& sum = s.solve();
+      ASSERT_EQ(sum.status, SolveStatus::kSolved)
+          << "seed " << seed << " variant " << variant << ": " << sum.BriefReport();
+      expect_kkt(p, s, 1e-6);
+    }
+  }
+}
+
+TEST(MpcQp, FixedComponentsKeepTheFreeOptimumOnManySeeds) {
+  // An input and a hard state fixed (lb == ub) at their free optimal values
+  // on every third stage: the optimum is unchanged. The two rows of a
+  // zero-width box have no interior; before they were padded (kFixedBoxPad)
+  // 11 of these 180 problems ended in numerical failure or solved-inaccurate
+  // (4 with the Newton refinement), none after.
+  for (unsigned seed = 1; seed <= 60; ++seed) {
+    for (int variant = 0; variant < 3; ++variant) {
+      Mpc p = random_mpc(12 + 4 * variant, 3 + variant % 2, 2, variant == 1 ? 2 : 0, 1000u + seed,
+                         true, variant == 2);
+      MpcQpOptions opt;
+      opt.presolve_check = false;
+      MpcQpSolverX free_solver;
+      load(p, free_solver, opt);
+      ASSERT_EQ(free_solver.solve().status, SolveStatus::kSolved) << "seed " << seed;
+      std::vector<std::pair<int, double>> fixed_u, fixed_x;  // (stage, value)
+      for (int k = 2; k < p.N; k += 3) {
+        const int iu = k % p.nu, ix = k % p.nx;
+        fixed_u.emplace_back(k, free_solver.input(k)(iu));
+        p.ulb[k](iu) = p.uub[k](iu) = fixed_u.back().second;
+        if (p.w[k + 1](ix) > 0.0) continue;  // a soft box [v, v] would move the optimum
+        fixed_x.emplace_back(k + 1, free_solver.state(k + 1)(ix));
+        p.xlb[k + 1](ix) = p.xub[k + 1](ix) = fixed_x.back().second;
+      }
+      MpcQpSolverX s;
+      load(p, s, opt);
+      const auto& sum = s.solve();
+      ASSERT_EQ(sum.status, SolveStatus::kSolved)
+          << "seed " << seed << " variant " << variant << ": " << sum.BriefReport();
+      const double f_free = free_solver.summary().objective;
+      EXPECT_NEAR(sum.objective, f_free, 1e-7 * (1.0 + std::abs(f_free))) << "seed " << seed;
+      for (const auto& [k, v] : fixed_u) EXPECT_NEAR(s.input(k)(k % p.nu), v, 1e-9);
+      for (const auto& [k, v] : fixed_x) EXPECT_NEAR(s.state(k)((k - 1) % p.nx), v, 1e-9);
+      expect_kkt(p, s, 1e-6);
+    }
+  }
+}
+
 TEST(MpcQp, BlockedWarmStartRestartsAndSolves) {
   // A warm start from a solution shifted onto a very different problem (x0
   // moved far, every slack of the old point near zero) must still end at the
@@ -1104,6 +1163,11 @@ TEST(MpcQp, InvalidInputThrowsInputErrorNamingTheField) {
   MpcQpOptions bad_backoff;
   bad_backoff.warm_backoff_limit = -1;
   EXPECT_NE(bad_backoff.validate().find("warm_backoff_limit"), std::string::npos);
+  for (int refinements : {-1, 11}) {
+    MpcQpOptions bad_refinement;
+    bad_refinement.newton_refinement = refinements;
+    EXPECT_NE(bad_refinement.validate().find("newton_refinement"), std::string::npos);
+  }
   EXPECT_TRUE(MpcQpOptions{}.validate().empty());
   EXPECT_THROW((MpcQpSolver<3, 1>{}.setup({.horizon = 3, .nx = 2, .nu = 1})), quadgnc::InputError);
 }

@@ -17,8 +17,10 @@
 // (Summary::objective is exactly the expression above, soft penalties
 // included). Q_k, R_k may be only positive semidefinite (a singular Hessian
 // is accepted); [Q S'; S R] must be PSD. Bounds may be +-infinity and may
-// differ per stage; bounds on x_0 are ignored (x_0 is fixed). A component
-// with lb == ub is accepted but converges more slowly than eliminating it.
+// differ per stage; bounds on x_0 are ignored (x_0 is fixed). A hard
+// component with lb == ub is met to 1e-10 (1 + |lb|) (its two rows are set
+// that far apart, since they have no interior) and converges more slowly
+// than eliminating it.
 // Soft rows replace the hard state box by the exact L1 penalty with weight
 // w_k(i) >= 0 per unit of violation (exact when w exceeds the multiplier).
 //
@@ -160,7 +162,15 @@ struct MpcQpOptions {
   // of stages that controls them (see the header comment), rather than carry
   // their sensitivity over the whole horizon.
   bool fold_terminal = true;
-  double fold_condition_limit = 1e8;   ///< largest pivot-ratio^2 of the tail's Schur complement.
+  double fold_condition_limit = 1e8;  ///< largest pivot-ratio^2 of the tail's Schur complement.
+  // Iterative refinement of the Newton step: once the primal rows are met and
+  // the stationarity is what still fails, the corrector step is refined with
+  // its own factorisation (residual of the linearised KKT system, one more
+  // solve each) up to this many times. Near the end the barrier terms reach
+  // 1e12 and more, and the costates P_k dx_k lose digits in rounding: the
+  // dual residual then stalls above tol_dual while the gap keeps falling.
+  // 0 = never.
+  int newton_refinement = 2;
   double divergence_threshold = 1e10;  ///< |multiplier| or |iterate| deemed divergent.
 
   /// Empty when valid, otherwise "field: reason".
@@ -374,6 +384,11 @@ class MpcQpSolver {
     bool same_defects = false;
   };
   void solve_newton(const NewtonSolve& mode);
+  // One step of iterative refinement of the last Newton solve (same
+  // factorisation, same barrier terms): residual of the linearised KKT
+  // system in ex_, eu_, edyn_, eterm_, then the correction solve; returns the
+  // inf-norm of the stationarity part of that residual.
+  double refine_newton();
   // du = K dx + k (+ M dnu), dx+ = A dx + B du + c over stages [begin, end),
   // from the dx_begin in place.
   void forward_pass(int begin, int end, bool with_nu);
@@ -442,6 +457,9 @@ class MpcQpSolver {
   StateVec rterm_;
   Eigen::VectorXd dx_, du_, pip_;  // steps and new costates
   Eigen::VectorXd prd_;            // P_{k+1} rdyn_k of the last solve (flat, k = 0..N-1)
+  // Iterative refinement: KKT residual of the step, and the step it corrects.
+  Eigen::VectorXd ex_, eu_, edyn_, sdx_, sdu_, spip_;
+  StateVec eterm_, snup_, znu_;
   StateVec nup_, dnu_;
   std::vector<MatXX> P_;
   std::vector<MatUX> K_;
@@ -465,7 +483,7 @@ class MpcQpSolver {
   StateVec fold_dnu0_;
   StateVec nu_rhs_;
   // temporaries
-  MatXX AtP_, He_;
+  MatXX AtP_;
   MatUX BtP_, Ge_;
   MatUU Re_;
   StateVec tx_, tx2_;
