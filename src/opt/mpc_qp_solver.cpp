@@ -652,23 +652,18 @@ template <typename X, typename Y>
   }
 }
 template <int NX, int NU>
-template <typename X, typename Y>
+template <bool Transposed, typename X, typename Y>
 [[gnu::always_inline]] inline void MpcQpSolver<NX, NU>::s_mul_add(int k, const X& x, Y& y) const {
-  constexpr bool kSmall = NX != Eigen::Dynamic && NX <= 4;
-  if (kSmall || 2 * s_cnt_[k] > nu_ * nx_) {
-    y.noalias() += S_[k].lazyProduct(x);
+  if constexpr (NX != Eigen::Dynamic && NX <= 4) {
+    if constexpr (Transposed) {
+      y.noalias() += S_[k].transpose().lazyProduct(x);
+    } else {
+      y.noalias() += S_[k].lazyProduct(x);
+    }
   } else {
-    nz_mul_add(s_nz_.data() + static_cast<std::size_t>(k) * nu_ * nx_, s_cnt_[k], x, y);
-  }
-}
-template <int NX, int NU>
-template <typename X, typename Y>
-[[gnu::always_inline]] inline void MpcQpSolver<NX, NU>::s_tmul_add(int k, const X& x, Y& y) const {
-  constexpr bool kSmall = NX != Eigen::Dynamic && NX <= 4;
-  if (kSmall || 2 * s_cnt_[k] > nu_ * nx_) {
-    y.noalias() += S_[k].transpose().lazyProduct(x);
-  } else {
-    nz_tmul_add(s_nz_.data() + static_cast<std::size_t>(k) * nu_ * nx_, s_cnt_[k], x, y);
+    stage_mul_add<Transposed>(2 * s_cnt_[k] <= nu_ * nx_,
+                              s_nz_.data() + static_cast<std::size_t>(k) * nu_ * nx_, s_cnt_[k],
+                              S_[k], x, y);
   }
 }
 
@@ -875,7 +870,7 @@ void MpcQpSolver<NX, NU>::compute_residuals() {
     auto h = seg_x(hx_, k);
     q_mul(k, xs(k), h);
     h += q_[k];
-    if (k < n_) s_tmul_add(k, us(k), h);
+    if (k < n_) s_mul_add<true>(k, us(k), h);
     auto r = seg_x(rx_, k);
     r = h - pis(k);
     if (k < n_) {
@@ -889,7 +884,7 @@ void MpcQpSolver<NX, NU>::compute_residuals() {
   for (int k = 0; k < n_; ++k) {
     auto h = seg_u(hu_, k);
     h.noalias() = R_[k].lazyProduct(us(k));
-    s_mul_add(k, xs(k), h);
+    s_mul_add<false>(k, xs(k), h);
     h += r_[k];
     auto r = seg_u(ru_, k);
     r = h;
@@ -1244,7 +1239,7 @@ double MpcQpSolver<NX, NU>::refine_newton() {
     q_mul(k, seg_x(dx_, k), e);
     e += seg_x(bx_.D, k).cwiseProduct(seg_x(dx_, k)) + seg_x(gx_, k) - seg_x(pip_, k);
     if (k < n_) {
-      s_tmul_add(k, seg_u(du_, k), e);
+      s_mul_add<true>(k, seg_u(du_, k), e);
       a_tmul_add(k, seg_x(pip_, k + 1), e);
     } else if (nt_ > 0) {
       e.noalias() += C_.transpose().lazyProduct(nup_);
@@ -1255,7 +1250,7 @@ double MpcQpSolver<NX, NU>::refine_newton() {
     auto e = seg_u(eu_, k);
     e.noalias() = R_[k].lazyProduct(seg_u(du_, k));
     e += seg_u(bu_.D, k).cwiseProduct(seg_u(du_, k)) + seg_u(gu_, k);
-    s_mul_add(k, seg_x(dx_, k), e);
+    s_mul_add<false>(k, seg_x(dx_, k), e);
     b_tmul_add(k, seg_x(pip_, k + 1), e);
     err = std::max(err, e.template lpNorm<Eigen::Infinity>());
     auto d = seg_x(edyn_, k);
@@ -1459,7 +1454,7 @@ bool MpcQpSolver<NX, NU>::unconstrained_optimum() {
   auto r0 = seg_x(rdyn_, 0);
   a_mul_add(0, xs(0), r0);
   auto h0 = seg_u(hu_, 0);
-  s_mul_add(0, xs(0), h0);
+  s_mul_add<false>(0, xs(0), h0);
   if (nt_ > 0) rterm_ = d_;
   bx_.D.head(ex).setZero();
   bu_.D.head(eu).setZero();

@@ -349,13 +349,12 @@ class MpcQpSolver {
   void b_mul_add(int k, const X& x, Y& y) const;
   template <typename X, typename Y>
   void b_tmul_add(int k, const X& x, Y& y) const;
-  // y = Q_k x; y += S_k x, S_k' x (over the nonzeros when below half density).
+  // y = Q_k x; y += S_k x (Transposed: S_k' x), over the nonzeros when below
+  // half density.
   template <typename X, typename Y>
   void q_mul(int k, const X& x, Y& y) const;
-  template <typename X, typename Y>
+  template <bool Transposed, typename X, typename Y>
   void s_mul_add(int k, const X& x, Y& y) const;
-  template <typename X, typename Y>
-  void s_tmul_add(int k, const X& x, Y& y) const;
   void validate_data() const;
   // Reachable-box propagation: true if it proves infeasibility; with
   // drop_redundant_rows it also marks the rows that cannot bind (bx_.drop).
