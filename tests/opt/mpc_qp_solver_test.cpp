@@ -1094,6 +1094,27 @@ TEST(MpcQp, UnconstrainedCheckAllocatesNothing) {
   EXPECT_EQ(s.summary().status, SolveStatus::kSolved);
 }
 
+TEST(MpcQp, RefinedSolveAllocatesNothing) {
+  // A terminal problem whose unrefined iteration ends solved_inaccurate on
+  // the Release build (dual residual 2.2e-8 > tol_dual 1e-8): the refined
+  // corrector steps solve it (9e-11), with no allocation.
+  Mpc p = random_mpc(16, 4, 2, 2, 1049u, true, false);
+  MpcQpOptions opt;
+  opt.presolve_check = false;
+  MpcQpSolverX s;
+  load(p, s, opt);
+  s.solve();
+  std::size_t allocations = 0;
+  {
+    quadgnc::test::AllocationScope scope;
+    s.solve();
+    allocations = scope.count();
+  }
+  EXPECT_EQ(allocations, 0u);
+  ASSERT_EQ(s.summary().status, SolveStatus::kSolved) << s.summary().BriefReport();
+  expect_kkt(p, s, 1e-7);
+}
+
 TEST(MpcQp, ZeroAllocationsDynamicWithTerminal) {
   Mpc p = random_mpc(10, 5, 2, 3, 5, true);
   MpcQpSolverX s;
