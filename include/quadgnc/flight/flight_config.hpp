@@ -50,8 +50,8 @@ struct MpcSettings {
   std::optional<int> control_horizon;  ///< P (da = 0 for k >= P)
   std::optional<double> rho, gamma, gamma_a;
   std::optional<std::vector<std::pair<int, int>>> pairs;  ///< axis indices 0=x 1=y 2=z
-  bool soft_bounds = false;           ///< penalise instead of forbid state bounds
-  int horizon_growth = 10;            ///< TBVP: stages added per infeasible retry
+  bool soft_bounds = false;  ///< penalise instead of forbid state bounds
+  int horizon_growth = 10;   ///< TBVP: stages added per infeasible retry
   /// TBVP: never grow beyond this. Unset: 600, or the departure-to-arrival
   /// horizon if that is longer; a value below that horizon is an error.
   std::optional<int> max_horizon;
