@@ -30,6 +30,10 @@ namespace quadgnc::opt {
 
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// Stage costs of small fixed size keep their dense products (they vectorise,
+// and a few nonzeros save nothing there): no nonzero lists for Q_k, S_k.
+template <int NX>
+constexpr bool kDenseCost = NX != Eigen::Dynamic && NX <= 4;
 // A hard box with lb == ub has no interior: its two rows can only meet with
 // both slacks 0, where the barrier terms are infinite and the dual residual
 // is lost in rounding. Its rows are moved apart by this much (relative to
@@ -419,7 +423,7 @@ void MpcQpSolver<NX, NU>::set_cost(int k, const MatXX& Q, const MatUU& R, const 
   R_[k] = 0.5 * (R + R.transpose());
   S_[k] = S;
   set_linear_cost(k, q, r);
-  if constexpr (NX != Eigen::Dynamic && NX <= 4) return;  // dense products only (q_mul)
+  if constexpr (kDenseCost<NX>) return;
   int nq = 0, ns = 0;
   Nz* qn = q_nz_.data() + static_cast<std::size_t>(k) * nx_ * nx_;
   Nz* sn = s_nz_.data() + static_cast<std::size_t>(k) * nu_ * nx_;
@@ -638,13 +642,10 @@ void MpcQpSolver<NX, NU>::b_tmul_add(int k, const X& x, Y& y) const {
                       b_cnt_[k], B_[k], x, y);
 }
 
-// Small fixed sizes keep the dense product: it vectorises, and a few
-// nonzeros save nothing there.
 template <int NX, int NU>
 template <typename X, typename Y>
 [[gnu::always_inline]] inline void MpcQpSolver<NX, NU>::q_mul(int k, const X& x, Y& y) const {
-  constexpr bool kSmall = NX != Eigen::Dynamic && NX <= 4;
-  if (kSmall || 2 * q_cnt_[k] > nx_ * nx_) {
+  if (kDenseCost<NX> || 2 * q_cnt_[k] > nx_ * nx_) {
     y.noalias() = Q_[k].lazyProduct(x);
   } else {
     y.setZero();
@@ -654,7 +655,7 @@ template <typename X, typename Y>
 template <int NX, int NU>
 template <bool Transposed, typename X, typename Y>
 [[gnu::always_inline]] inline void MpcQpSolver<NX, NU>::s_mul_add(int k, const X& x, Y& y) const {
-  if constexpr (NX != Eigen::Dynamic && NX <= 4) {
+  if constexpr (kDenseCost<NX>) {
     if constexpr (Transposed) {
       y.noalias() += S_[k].transpose().lazyProduct(x);
     } else {
