@@ -33,7 +33,7 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // Stage costs of small fixed size keep their dense products (they vectorise,
 // and a few nonzeros save nothing there): no nonzero lists for Q_k, S_k.
 template <int NX>
-constexpr bool kDenseCost = NX != Eigen::Dynamic && NX <= 4;
+constexpr bool kDenseCost = NX != Eigen::Dynamic&& NX <= 4;
 // A hard box with lb == ub has no interior: its two rows can only meet with
 // both slacks 0, where the barrier terms are infinite and the dual residual
 // is lost in rounding. Its rows are moved apart by this much (relative to
