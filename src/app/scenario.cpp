@@ -133,6 +133,8 @@ void read_guidance(TableReader t, flight::GuidanceSettings& g) {
   m.warm_start = t.boolean("warm_start", m.warm_start);
   m.solver_unconstrained_check =
       t.boolean("solver_unconstrained_check", m.solver_unconstrained_check);
+  m.solver_active_set_limit =
+      static_cast<int>(t.integer("solver_active_set_limit", m.solver_active_set_limit, 0, 1000));
 
   auto poly = t.table("polynomial");
   g.polynomial.t_min_s = poly.number("t_min_s", g.polynomial.t_min_s, NumberCheck::kPositive);

@@ -68,6 +68,7 @@ std::vector<BenchResult> run_bench_suite(const BenchOptions& options) {
         r.status = opt::ToString(s.summary().status);
         r.objective = s.objective();
         r.iterations = s.summary().iterations;
+        r.active_set_rows = s.summary().active_set_rows;
         r.variables = s.num_variables();
         r.constraints = s.num_constraints();
       }

@@ -104,6 +104,8 @@ std::string MpcQpOptions::validate() const {
     return "fold_condition_limit: must be finite and >= 1";
   if (newton_refinement < 0 || newton_refinement > 10)
     return "newton_refinement: must be in [0, 10]";
+  if (active_set_limit < 0 || active_set_limit > 1000)
+    return "active_set_limit: must be in [0, 1000]";
   return {};
 }
 
@@ -346,6 +348,7 @@ void MpcQpSolver<NX, NU>::setup(const MpcQpDims& dims, const MpcQpOptions& optio
   tx2_ = StateVec::Zero(nx_);
   tu_ = InputVec::Zero(nu_);
   products_.setZero(2 * (Eigen::Index{N + 1} * nx_ + Eigen::Index{N} * nu_));
+  size_active_set();
   objective_constant_ = 0.0;
   has_solution_ = false;
   prev_n_ = n_;
@@ -363,6 +366,25 @@ template <int NX, int NU>
 void MpcQpSolver<NX, NU>::set_options(const MpcQpOptions& options) {
   options.check();
   options_ = options;
+  if (options_.active_set_limit > as_cap_) size_active_set();
+}
+
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::size_active_set() {
+  // One column more than the limit: the entering row's response.
+  as_cap_ = options_.active_set_limit;
+  const Eigen::Index nz = Eigen::Index{dims_.horizon + 1} * nx_ + Eigen::Index{dims_.horizon} * nu_;
+  as_v_.setZero(nz, as_cap_ + 1);
+  as_l_.setZero(as_cap_ + 1, as_cap_ + 1);
+  as_row_.assign(static_cast<std::size_t>(as_cap_) + 1, 0);
+  for (Eigen::VectorXd* v : {&as_lam_, &as_y_, &as_w_}) v->setZero(as_cap_ + 1);
+  as_comp_.assign(2 * static_cast<std::size_t>(nz), 0);
+  as_sg_.setZero(2 * nz);
+  as_b_.setZero(2 * nz);
+  as_z_.setZero(nz);
+  as_dz_.setZero(nz);
+  as_zero_dyn_.setZero(Eigen::Index{dims_.horizon} * nx_);
+  as_zero_prd_.setZero(Eigen::Index{dims_.horizon} * nx_);
 }
 
 template <int NX, int NU>
@@ -1130,12 +1152,22 @@ void MpcQpSolver<NX, NU>::solve_newton(const NewtonSolve& mode) {
   // enters linearly through the stored sensitivity (k_k += M_k dnu), so it
   // costs forward passes only. Starting from nu0 rather than 0 keeps the
   // correction M_k dnu small near convergence (no cancellation of large terms).
-  seg_x(pvec_, n_) = seg_x(gx_, n_);
-  if (nt_ > 0) {
-    nu_rhs_ = tnu_ - term_penalty_ * rterm_;
-    seg_x(pvec_, n_).noalias() += C_.transpose().lazyProduct(nu_rhs_);
+  int top = n_ - 1;
+  if (mode.from_stage >= 0 && mode.from_stage < top) {
+    // Stages beyond from_stage see no gradient, no defect and no terminal
+    // offset: their p and k are 0 (the fold's tail offset too).
+    top = mode.from_stage;
+    seg_x(pvec_, top + 1).setZero();
+    kvec_.segment(Eigen::Index{top + 1} * nu_, Eigen::Index{n_ - top - 1} * nu_).setZero();
+    if (fold_ > top) fold_dnu0_.setZero();
+  } else {
+    seg_x(pvec_, n_) = seg_x(gx_, n_);
+    if (nt_ > 0) {
+      nu_rhs_ = tnu_ - term_penalty_ * rterm_;
+      seg_x(pvec_, n_).noalias() += C_.transpose().lazyProduct(nu_rhs_);
+    }
   }
-  for (int k = n_ - 1; k >= 0; --k) {
+  for (int k = top; k >= 0; --k) {
     // P_{k+1} rdyn_k is the same for every right-hand side of one iteration
     // (only the barrier part of the gradient changes): the corrector reuses
     // the predictor's.
@@ -1462,24 +1494,30 @@ bool MpcQpSolver<NX, NU>::unconstrained_optimum() {
   if (!factorize_robust()) return false;
   // y + dy inside every finite side of the flat range [begin, end), the rows
   // that the presolve would leave out included (a NaN fails too).
-  auto within = [](const Boxes& B, const Eigen::VectorXd& y, const Eigen::VectorXd& dy, int begin,
-                   int end) {
+  // (With rows fixed by the active-set phase, to tol: they sit on a bound.)
+  double tol = 0.0;
+  auto within = [&tol](const Boxes& B, const Eigen::VectorXd& y, const Eigen::VectorXd& dy,
+                       int begin, int end) {
     for (int i = begin; i < end; ++i) {
       const double v = y(i) + dy(i);
-      if (!(v >= B.lb(i) && v <= B.ub(i))) return false;
+      if (!(v >= B.lb(i) - tol && v <= B.ub(i) + tol)) return false;
     }
     return true;
   };
-  // Bound multipliers 0 (soft rows: no violation, e = w), slacks exact: the
-  // rows' residuals and complementarity are 0.
+  // Bound multipliers as found (0, or those of the active-set phase; soft
+  // rows: no violation, e = w), slacks exact but for an active row's
+  // rounding: the rows' residuals and complementarity are 0 to rounding.
   auto rows = [](Boxes& B, const Eigen::VectorXd& y) {
     for (int j = 0; j < B.m; ++j) {
-      B.t(j) = B.sg(j) * (y(B.idx[j]) - B.b(j));
-      B.l(j) = 0.0;
+      B.t(j) = std::max(0.0, B.sg(j) * (y(B.idx[j]) - B.b(j)));
       B.s(j) = 0.0;
       B.e(j) = j >= B.nh ? B.cw(j) : 0.0;
     }
   };
+  for (Boxes* B : {&bx_, &bu_}) B->l.head(B->m).setZero();
+  bx_.g.head(ex).setZero();
+  bu_.g.head(eu).setZero();
+  bool active = false;
   // One Newton step over a long horizon meets the terminal rows only to
   // rounding in their Schur complement (tbvp-tilt-N150: a_{N-1} = 0 to
   // 1.2e-12, stationarity 1.9e-9), inside the tolerances. When a step falls
@@ -1489,11 +1527,29 @@ bool MpcQpSolver<NX, NU>::unconstrained_optimum() {
   // run only when needed. Ends with the residuals of the returned point
   // computed; the caller's convergence test has the last word.
   constexpr int kRefinements = 2;
+  // The gradient of each solve carries the rows' multipliers (-sg l per row).
+  auto gradient = [&] {
+    gx_.segment(nx_, ex - nx_) = hx_.segment(nx_, ex - nx_) - bx_.g.segment(nx_, ex - nx_);
+    gu_.head(eu) = hu_.head(eu) - bu_.g.head(eu);
+  };
   for (int pass = 0; pass <= kRefinements; ++pass) {
-    gx_.segment(nx_, ex - nx_) = hx_.segment(nx_, ex - nx_);
-    gu_.head(eu) = hu_.head(eu);
+    gradient();
     solve_newton({.terminal_to_tol = true});
-    if (!within(bx_, x_, dx_, nx_, ex) || !within(bu_, u_, du_, 0, eu)) return false;
+    if (!within(bx_, x_, dx_, nx_, ex) || !within(bu_, u_, du_, 0, eu)) {
+      if (pass > 0 || active || !active_set_phase()) return false;
+      active = true;
+      tol = 0.5 * options_.tol_primal;
+      // The multipliers carry the rounding of the phase's updates (G_AA can
+      // be ill-conditioned: terminal rows on every state): up to two
+      // corrections G_AA dl = -t_A from the active rows' slacks t_A at the
+      // solved point, one solve each.
+      for (int fix = 0;; ++fix) {
+        gradient();
+        solve_newton({.terminal_to_tol = true, .same_defects = true});
+        if (fix == 2 || active_set_correction() <= 1e-3 * options_.tol_primal) break;
+      }
+      if (!within(bx_, x_, dx_, nx_, ex) || !within(bu_, u_, du_, 0, eu)) return false;
+    }
     take_primal_step(1.0);
     rows(bx_, x_);
     rows(bu_, u_);
@@ -1503,6 +1559,227 @@ bool MpcQpSolver<NX, NU>::unconstrained_optimum() {
       break;
   }
   return true;
+}
+
+// ---- cold start: dual active set from the equality-constrained optimum -----------
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::row_response(int r, Eigen::Ref<Eigen::VectorXd> v) {
+  // A unit of the multiplier l_r adds -sg_r e_i to the gradient (the row is
+  // sg_r (z_i - b_r) >= 0), so z moves by sg_r K^{-1} e_i: minus sg_r times
+  // the Newton step for the gradient e_i with no defects and the terminal
+  // rows met.
+  // gx_, gu_ are 0 but for this row's entry (set and cleared here).
+  const int ex = (n_ + 1) * nx_, eu = n_ * nu_;
+  const bool is_x = r < bx_.nh;
+  const Boxes& B = is_x ? bx_ : bu_;
+  const int j = is_x ? r : r - bx_.nh;
+  const int i = B.idx[j];
+  Eigen::VectorXd& g = is_x ? gx_ : gu_;
+  g(i) = 1.0;
+  rdyn_.swap(as_zero_dyn_);
+  prd_.swap(as_zero_prd_);
+  tx2_ = rterm_;
+  rterm_.setZero();
+  solve_newton({.costates = false, .same_defects = true, .from_stage = i / (is_x ? nx_ : nu_)});
+  rdyn_.swap(as_zero_dyn_);
+  prd_.swap(as_zero_prd_);
+  rterm_ = tx2_;
+  g(i) = 0.0;
+  const double sg = -B.sg(j);
+  v.head(ex) = sg * dx_.head(ex);
+  v.segment(ex, eu) = sg * du_.head(eu);
+}
+
+template <int NX, int NU>
+bool MpcQpSolver<NX, NU>::active_set_phase() {
+  // Goldfarb-Idnani's dual method on the box rows, with every row a single
+  // component: the rows' slacks are t = t0 + G l, G_ab = sg_a e_a' K^{-1}
+  // e_b sg_b (K: the equality-constrained KKT matrix, already factorised),
+  // and the optimum is the complementary pair t, l >= 0. Starting from l = 0
+  // (the equality-constrained optimum), the most violated row enters: its
+  // multiplier grows while the active rows stay on their bounds (their
+  // multipliers move along -G_AA^{-1} G_Ap), until the row is met (it joins
+  // the active set) or an active multiplier reaches 0 (that row leaves, and
+  // the same row continues). Dual feasibility holds throughout, and every
+  // step raises the dual objective, so no active set repeats. G_AA is read
+  // from the stored responses (a unit row picks one component) and its
+  // Cholesky factor grows by one row per entering row.
+  const int limit = std::min(options_.active_set_limit, as_cap_);
+  if (limit == 0 || bx_.m != bx_.nh || bu_.m != bu_.nh) return false;
+  const int ex = (n_ + 1) * nx_, eu = n_ * nu_, nz = ex + eu;
+  const int nrx = bx_.nh, nr = bx_.nh + bu_.nh;
+  auto z = as_z_.head(nz);
+  z.head(ex) = x_.head(ex) + dx_.head(ex);
+  z.segment(ex, eu) = u_.head(eu) + du_.head(eu);
+  for (int r = 0; r < nr; ++r) {
+    const bool is_x = r < nrx;
+    const Boxes& B = is_x ? bx_ : bu_;
+    const int j = is_x ? r : r - nrx;
+    as_comp_[r] = B.idx[j] + (is_x ? 0 : ex);
+    as_sg_(r) = B.sg(j);
+    as_b_(r) = B.b(j);
+  }
+  gx_.head(ex).setZero();
+  gu_.head(eu).setZero();
+  const int* comp_of = as_comp_.data();
+  const double* sg_of = as_sg_.data();
+  const double* b_of = as_b_.data();
+  const double* zp = as_z_.data();
+  auto comp = [comp_of](int r) { return comp_of[r]; };
+  auto sign = [sg_of](int r) { return sg_of[r]; };
+  auto slack = [=](int r) { return sg_of[r] * (zp[comp_of[r]] - b_of[r]); };
+  // Most violated row beyond tol (-1: none), how many are, and whether every
+  // slack is a number.
+  const double tol = 0.1 * options_.tol_primal;
+  int violated = 0;
+  bool finite = true;
+  auto most_violated = [&] {
+    int arg = -1;
+    double tmin = -tol;
+    violated = 0;
+    for (int r = 0; r < nr; ++r) {
+      const double t = slack(r);
+      finite = finite && std::isfinite(t);
+      if (t < -tol) {
+        ++violated;
+        if (t < tmin) tmin = t, arg = r;
+      }
+    }
+    return arg;
+  };
+  int m = 0, pending = most_violated();
+  // An optimum that violates many rows has many active ones: the iteration
+  // is then cheaper than one solve per row.
+  if (!finite || 2 * violated > limit) return false;
+  double lam_p = 0.0;
+  bool entering = pending >= 0;  // the pending row's response is still to be formed
+  const int max_steps = 3 * limit;
+  auto& L = as_l_;
+  for (int step = 0;; ++step) {
+    if (pending < 0) {
+      pending = most_violated();
+      if (!finite) return false;
+      if (pending < 0) break;
+      if (m >= limit) return false;
+      lam_p = 0.0;
+      entering = true;
+    }
+    if (step >= max_steps) return false;
+    summary_.active_set_steps = step + 1;
+    if (entering) row_response(pending, as_v_.col(m));
+    entering = false;
+    const auto vp = as_v_.col(m);
+    // w = G_Ap, y = L^{-1} w, delta = G_pp - y'y (the entering row's pivot),
+    // w <- G_AA^{-1} G_Ap = L^{-T} y: the active multipliers fall by s w.
+    const double gpp = sign(pending) * vp(comp(pending));
+    double delta = gpp;
+    for (int a = 0; a < m; ++a) {
+      double y = sign(as_row_[a]) * vp(comp(as_row_[a]));
+      for (int b = 0; b < a; ++b) y -= L(a, b) * as_y_(b);
+      as_y_(a) = y / L(a, a);
+      delta -= as_y_(a) * as_y_(a);
+    }
+    for (int a = m - 1; a >= 0; --a) {
+      double w = as_y_(a);
+      for (int b = a + 1; b < m; ++b) w -= L(b, a) * as_w_(b);
+      as_w_(a) = w / L(a, a);
+    }
+    const double t_p = slack(pending);
+    const double s_full = delta > 1e-11 * gpp ? -t_p / delta : kInf;
+    double s_part = kInf;
+    int block = -1;
+    for (int a = 0; a < m; ++a) {
+      if (as_w_(a) > 0.0 && as_lam_(a) < s_part * as_w_(a)) {
+        s_part = as_lam_(a) / as_w_(a);
+        block = a;
+      }
+    }
+    const double s = std::min(s_full, s_part);
+    // No finite step: the row depends on the active ones and no multiplier
+    // limits it (an infeasible problem, or a degenerate one): no conclusion.
+    if (!(s < kInf)) return false;
+    as_lam_.head(m) -= s * as_w_.head(m);
+    lam_p += s;
+    as_dz_.head(nz).noalias() = as_v_.topLeftCorner(nz, m) * as_w_.head(m);
+    z += s * vp;
+    z -= s * as_dz_.head(nz);
+    if (s_full <= s_part) {
+      as_row_[m] = pending;
+      as_lam_(m) = lam_p;
+      for (int b = 0; b < m; ++b) L(m, b) = as_y_(b);
+      L(m, m) = std::sqrt(delta);
+      ++m;
+      pending = -1;
+      continue;
+    }
+    // The blocking row leaves (its multiplier is 0): the last active slot
+    // takes its place, the entering row's response moves down one column,
+    // and the factor of the smaller G_AA is formed anew.
+    --m;
+    if (block != m) {
+      as_row_[block] = as_row_[m];
+      as_lam_(block) = as_lam_(m);
+      as_v_.col(block) = as_v_.col(m);
+    }
+    as_v_.col(m) = as_v_.col(m + 1);
+    for (int a = 0; a < m; ++a) {
+      for (int b = 0; b <= a; ++b) {
+        double g = sign(as_row_[a]) * as_v_(comp(as_row_[a]), b);
+        for (int c = 0; c < b; ++c) g -= L(a, c) * L(b, c);
+        if (a == b) {
+          if (!(g > 0.0)) return false;
+          L(a, a) = std::sqrt(g);
+        } else {
+          L(a, b) = g / L(b, b);
+        }
+      }
+    }
+  }
+  for (int a = 0; a < m; ++a) {
+    const int r = as_row_[a];
+    Boxes& B = r < nrx ? bx_ : bu_;
+    const int j = r < nrx ? r : r - nrx;
+    B.l(j) = as_lam_(a);
+    B.g(B.idx[j]) += B.sg(j) * as_lam_(a);
+  }
+  summary_.active_set_rows = m;
+  as_m_ = m;
+  return true;
+}
+
+template <int NX, int NU>
+double MpcQpSolver<NX, NU>::active_set_correction() {
+  // Slacks of the active rows at x_ + dx_, u_ + du_ (0 in exact arithmetic).
+  const int m = as_m_, nrx = bx_.nh;
+  double err = 0.0;
+  for (int a = 0; a < m; ++a) {
+    const int r = as_row_[a];
+    const bool is_x = r < nrx;
+    const Boxes& B = is_x ? bx_ : bu_;
+    const int j = is_x ? r : r - nrx, i = B.idx[j];
+    const double y = is_x ? x_(i) + dx_(i) : u_(i) + du_(i);
+    as_y_(a) = -B.sg(j) * (y - B.b(j));
+    err = std::max(err, std::abs(as_y_(a)));
+  }
+  if (err <= 1e-3 * options_.tol_primal) return err;
+  // dl = G_AA^{-1} (-t_A) by the phase's Cholesky factor.
+  const auto& L = as_l_;
+  for (int a = 0; a < m; ++a) {
+    for (int b = 0; b < a; ++b) as_y_(a) -= L(a, b) * as_y_(b);
+    as_y_(a) /= L(a, a);
+  }
+  for (int a = m - 1; a >= 0; --a) {
+    for (int b = a + 1; b < m; ++b) as_y_(a) -= L(b, a) * as_y_(b);
+    as_y_(a) /= L(a, a);
+  }
+  for (int a = 0; a < m; ++a) {
+    const int r = as_row_[a];
+    Boxes& B = r < nrx ? bx_ : bu_;
+    const int j = r < nrx ? r : r - nrx;
+    B.l(j) += as_y_(a);
+    B.g(B.idx[j]) += B.sg(j) * as_y_(a);
+  }
+  return err;
 }
 
 template <int NX, int NU>
@@ -1584,7 +1861,19 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
   // propagation marks the redundant ones.
   std::fill(bx_.drop.begin(), bx_.drop.end(), 0);
   const bool cold = !(warm_shift >= 0 && has_solution_);
-  bool trial = cold && options_.unconstrained_check && unconstrained_optimum();
+  // A warm request after a solve that the check ended tries the check first
+  // too (MpcQpOptions::warm_check): that solution sits on its bounds, a poor
+  // point to shift for the interior-point iteration. The check overwrites
+  // the iterate, so if it fails the iteration starts cold.
+  const bool check =
+      options_.unconstrained_check && (cold || (options_.warm_check && check_solved_));
+  check_solved_ = false;
+  bool trial = false;
+  if (check) {
+    trial = unconstrained_optimum();
+    if (!trial) summary_.active_set_rows = 0;
+    warm_shift = -1;
+  }
   auto presolve_and_start = [&] {
     const bool propagate = options_.presolve_check || options_.drop_redundant_rows;
     if (propagate && presolve_infeasible() && options_.presolve_check) return false;
@@ -1630,11 +1919,13 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
     const bool ok_p = summary_.primal_residual <= options_.tol_primal;
     const bool ok_d = summary_.dual_residual <= options_.tol_dual;
     if (ok_p && ok_d && gap <= gap_bound()) {
-      summary_.unconstrained_optimum = trial;
+      summary_.unconstrained_optimum = trial && summary_.active_set_rows == 0;
+      check_solved_ = trial;
       return finish(SolveStatus::kSolved);
     }
     if (trial) {
       trial = false;
+      summary_.active_set_rows = 0;
       if (!presolve_and_start()) return infeasible();
       m = std::max(1, complementarity_count());
       it = -1;

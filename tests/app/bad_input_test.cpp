@@ -166,6 +166,10 @@ TEST(BadInput, TargetTimingAndHorizonCasesNameTheirField) {
       {"iterations zero",
        "[target]\nposition_m = [1, 1, 1]\n[guidance]\nmethod = \"tbvp\"\nsolver_max_iterations = 0",
        "guidance.solver_max_iterations"},
+      {"active-set limit negative",
+       "[target]\nposition_m = [1, 1, 1]\n[guidance]\nmethod = \"tbvp\"\n"
+       "solver_active_set_limit = -1",
+       "guidance.solver_active_set_limit"},
       {"time limit nan",
        "[target]\nposition_m = [1, 1, 1]\n[guidance]\nmethod = \"tbvp\"\n"
        "solver_time_limit_us = nan",

@@ -108,24 +108,30 @@ TEST(TrackingFlight, ThesisStepReachesTheReference) {
 TEST(TrackingFlight, WarmStartedGuidanceFliesTheColdFlight) {
   // The same closed-loop flight with the guidance warm started (the default)
   // and cold: every plan is the same optimum within the solver's tolerance,
-  // so the flown trajectories agree to far below the controller's errors,
-  // and the warm solves take fewer interior-point iterations in all.
-  FlightConfig c = figure8(20.0);
-  ASSERT_TRUE(c.guidance.mpc.warm_start);
-  const FlightResult warm = fly(c);
-  c.guidance.mpc.warm_start = false;
-  const FlightResult cold = fly(c);
-  ASSERT_EQ(warm.samples.size(), cold.samples.size());
-  double dp = 0.0;
-  long it_warm = 0, it_cold = 0;
-  for (std::size_t i = 0; i < warm.samples.size(); ++i) {
-    dp = std::max(dp, (warm.samples[i].p_local - cold.samples[i].p_local).norm());
-    it_warm += warm.samples[i].iterations;
-    it_cold += cold.samples[i].iterations;
+  // so the flown trajectories agree to far below the controller's errors.
+  // With the cold check on (the default) most solves end in it (its
+  // active-set phase), warm or cold; with it off, the warm solves take
+  // fewer interior-point iterations in all.
+  for (const bool check : {true, false}) {
+    FlightConfig c = figure8(20.0);
+    ASSERT_TRUE(c.guidance.mpc.warm_start);
+    c.guidance.mpc.solver_unconstrained_check = check;
+    const FlightResult warm = fly(c);
+    c.guidance.mpc.warm_start = false;
+    const FlightResult cold = fly(c);
+    ASSERT_EQ(warm.samples.size(), cold.samples.size());
+    double dp = 0.0;
+    long it_warm = 0, it_cold = 0;
+    for (std::size_t i = 0; i < warm.samples.size(); ++i) {
+      dp = std::max(dp, (warm.samples[i].p_local - cold.samples[i].p_local).norm());
+      it_warm += warm.samples[i].iterations;
+      it_cold += cold.samples[i].iterations;
+    }
+    EXPECT_LT(dp, 1e-4) << "check " << check;
+    EXPECT_EQ(warm.summary.fallbacks, 0) << "check " << check;
+    EXPECT_EQ(cold.summary.fallbacks, 0) << "check " << check;
+    if (!check) EXPECT_LT(it_warm, it_cold);
   }
-  EXPECT_LT(dp, 1e-4);
-  EXPECT_EQ(warm.summary.fallbacks, 0);
-  EXPECT_LT(it_warm, it_cold);
 }
 
 }  // namespace

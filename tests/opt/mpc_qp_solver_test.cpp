@@ -532,6 +532,127 @@ TEST(MpcQp, ACutOffUnconstrainedOptimumFallsBackToTheIteration) {
   }
 }
 
+TEST(MpcQp, ActiveSetPhaseFindsTheInteriorPointOptimum) {
+  // Random problems with hard bounds (some with terminal rows, one with as
+  // many terminal rows as states), each solved twice: with the active-set
+  // phase of the cold check (default) and with it off (the interior-point
+  // iteration, an independent path). Wherever the phase ends the solve, the
+  // two optima agree, the KKT conditions hold, and the dense reference
+  // confirms the objective. The phase must have solved a fair share of them,
+  // dropped a row on some (a multiplier that reached 0), and handed the
+  // others over to the iteration, which then solves them too.
+  const Size sizes[] = {{8, 3, 1, 0}, {12, 4, 2, 2}, {20, 6, 3, 0}, {10, 3, 2, 3}, {30, 2, 1, 2}};
+  int by_phase = 0, with_drops = 0, handed_over = 0, total = 0;
+  for (const Size& sz : sizes) {
+    for (unsigned seed = 1; seed <= 24; ++seed) {
+      Mpc p = random_mpc(sz.N, sz.nx, sz.nu, sz.nt, 5000u + 31u * seed + sz.N, true, false);
+      MpcQpOptions on_opt, off_opt;
+      on_opt.presolve_check = off_opt.presolve_check = false;
+      off_opt.active_set_limit = 0;
+      MpcQpSolverX on, off;
+      load(p, on, on_opt);
+      load(p, off, off_opt);
+      const auto& b = off.solve();
+      const auto& a = on.solve();
+      const std::string where = "N " + std::to_string(sz.N) + " nx " + std::to_string(sz.nx) +
+                                " seed " + std::to_string(seed) + ": ";
+      ASSERT_EQ(b.status, SolveStatus::kSolved) << where << b.BriefReport();
+      ASSERT_EQ(a.status, SolveStatus::kSolved) << where << a.BriefReport();
+      EXPECT_EQ(b.active_set_rows, 0);
+      ++total;
+      const double scale = 1.0 + std::abs(b.objective);
+      EXPECT_NEAR(a.objective, b.objective, 1e-7 * scale) << where;
+      expect_kkt(p, on, 1e-7);
+      if (a.active_set_rows == 0) {
+        if (!a.unconstrained_optimum) ++handed_over;
+        continue;
+      }
+      ++by_phase;
+      EXPECT_EQ(a.iterations, 0) << where;
+      EXPECT_FALSE(a.unconstrained_optimum) << where;
+      EXPECT_GE(a.active_set_steps, a.active_set_rows) << where;
+      if (a.active_set_steps > a.active_set_rows) ++with_drops;
+      // The rows it fixed are on their bounds with positive multipliers.
+      int on_bound = 0;
+      for (int k = 0; k < p.N; ++k) {
+        const VectorXd u = on.input(k);
+        const VectorXd ll = on.input_lower_multiplier(k), lu = on.input_upper_multiplier(k);
+        for (int i = 0; i < p.nu; ++i) {
+          if (ll(i) > 0.0 && std::abs(u(i) - p.ulb[k](i)) <= 1e-9) ++on_bound;
+          if (lu(i) > 0.0 && std::abs(u(i) - p.uub[k](i)) <= 1e-9) ++on_bound;
+        }
+      }
+      for (int k = 1; k <= p.N; ++k) {
+        const VectorXd x = on.state(k);
+        const VectorXd ll = on.state_lower_multiplier(k), lu = on.state_upper_multiplier(k);
+        for (int i = 0; i < p.nx; ++i) {
+          if (ll(i) > 0.0 && std::abs(x(i) - p.xlb[k](i)) <= 1e-9) ++on_bound;
+          if (lu(i) > 0.0 && std::abs(x(i) - p.xub[k](i)) <= 1e-9) ++on_bound;
+        }
+      }
+      EXPECT_EQ(on_bound, a.active_set_rows) << where;
+      if (seed % 6 == 0) {
+        VectorXd z;
+        const double fref = dense_solve(dense(p), z);
+        EXPECT_NEAR(a.objective, fref, 1e-7 * (1.0 + std::abs(fref))) << where;
+      }
+    }
+  }
+  EXPECT_GE(by_phase, total / 4) << by_phase << " of " << total;
+  EXPECT_GE(with_drops, 3);
+  EXPECT_GE(handed_over, 3);
+}
+
+TEST(MpcQp, ActiveSetPhaseOffOrLimitedHandsOverToTheIteration) {
+  // The same problem with the phase off, with a limit below its active set,
+  // and with the default: one optimum. Below the limit the phase gives up
+  // (no rows reported) and the iteration solves.
+  Mpc p = random_mpc(20, 4, 2, 2, 5101u, true, false);
+  int rows = 0;
+  double f = 0.0;
+  for (const int limit : {48, 0, 1}) {
+    MpcQpOptions opt;
+    opt.presolve_check = false;
+    opt.active_set_limit = limit;
+    MpcQpSolverX s;
+    load(p, s, opt);
+    const auto& sum = s.solve();
+    ASSERT_EQ(sum.status, SolveStatus::kSolved) << "limit " << limit << ": " << sum.BriefReport();
+    expect_kkt(p, s, 1e-7);
+    if (limit == 48) {
+      rows = sum.active_set_rows;
+      f = sum.objective;
+      ASSERT_GE(rows, 2) << "the test needs a problem with several active rows";
+    } else {
+      EXPECT_EQ(sum.active_set_rows, 0);
+      EXPECT_GE(sum.iterations, 1);
+      EXPECT_NEAR(sum.objective, f, 1e-7 * (1.0 + std::abs(f)));
+    }
+  }
+}
+
+TEST(MpcQp, ActiveSetSolvesAllocateNothing) {
+  // Cold, warm (the check again, warm_check) and with a shorter horizon, on
+  // a problem that the active-set phase solves.
+  Mpc p = random_mpc(20, 4, 2, 2, 5101u, true, false);
+  MpcQpOptions opt;
+  opt.presolve_check = false;
+  MpcQpSolverX s;
+  load(p, s, opt);
+  s.solve();
+  ASSERT_GE(s.summary().active_set_rows, 2);
+  std::size_t allocations = 0;
+  {
+    quadgnc::test::AllocationScope scope;
+    s.solve();
+    s.solve(0);
+    s.set_horizon(15);
+    s.solve(1);
+    allocations = scope.count();
+  }
+  EXPECT_EQ(allocations, 0u);
+}
+
 TEST(MpcQp, DoubleIntegratorMinimumEnergyClosedForm) {
   // x = [p, v], u = a, Ts = 1, min sum 1/2 u^2 s.t. x_N = (1, 0) from rest:
   // the minimum-energy input is linear in k; compare to the Gramian formula.
@@ -985,7 +1106,10 @@ TEST(MpcQp, RedundantStateRowsAreLeftOutWithoutChangingTheSolution) {
     p.w.push_back(VectorXd::Zero(2));
   }
   p.x0 = VectorXd::Zero(2);
+  // The presolve that drops the rows runs only for the interior-point
+  // iteration: the active-set phase (which would solve this) is off.
   MpcQpOptions with, without;
+  with.active_set_limit = without.active_set_limit = 0;
   without.drop_redundant_rows = false;
   MpcQpSolverX a, b;
   load(p, a, with);

@@ -62,6 +62,10 @@ struct MpcSettings {
   /// A cold solve first tries the equality-constrained optimum
   /// (opt::MpcQpOptions::unconstrained_check).
   bool solver_unconstrained_check = true;
+  /// Largest active set that the check's active-set phase builds before it
+  /// hands over to the interior-point iteration; 0 = off
+  /// (opt::MpcQpOptions::active_set_limit).
+  int solver_active_set_limit = 48;
 };
 
 struct ReferenceSettings {

@@ -3,8 +3,8 @@
 // (standard_problems.hpp); the data behind `quadgnc bench [--json]`.
 //
 // Per problem:
-//   objective, status, iterations  of the first (cold) solve; objective is J
-//                                  exactly as on the formulation page
+//   objective, status, iterations, of the first (cold) solve; objective is J
+//   active_set_rows                exactly as on the formulation page
 //   median_us, p99_us              over `cold_repeats` cold solves of the
 //                                  initial problem (load + solve, one core)
 //   cold_median_us                 median over the receding-horizon run, every
@@ -34,6 +34,7 @@ struct BenchResult {
   std::string status;  ///< opt::ToString of the first solve
   double objective = 0.0;
   int iterations = 0;
+  int active_set_rows = 0;  ///< rows the first solve's active-set phase fixed (0: none / not used)
   double median_us = 0.0;
   double p99_us = 0.0;
   double cold_median_us = 0.0;

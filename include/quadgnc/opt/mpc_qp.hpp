@@ -59,9 +59,27 @@
 // meets every bound it is the optimum, with all bound multipliers 0, and the
 // solve ends there (iterations 0, Summary::unconstrained_optimum):
 // tbvp-tilt-N150, a smooth move inside its envelope, 11 iterations -> 0 and
-// 875 -> 92 us. Otherwise that factorisation is lost (+4-6 % instructions
-// on the standard problems that ride a bound) and the iteration starts as
-// below. MpcQpOptions::unconstrained_check turns it off.
+// 875 -> 92 us. MpcQpOptions::unconstrained_check turns it off.
+//
+// Active-set phase: when that optimum violates a few hard rows, a dual
+// active-set method (Goldfarb-Idnani) continues from it with the same
+// factorisation. A box row fixes one component, so the response of the
+// equality-constrained optimum to a row's multiplier is one Newton solve
+// with a unit gradient (backward from the row's stage, then forward), and
+// the matrix G_AA = E_A' K^{-1} E_A that couples the active rows is read off
+// those responses. The most violated row enters; the multipliers of the
+// active rows move to keep them on their bounds, a row whose multiplier
+// would turn negative leaves, and the phase ends when no row is violated:
+// the KKT conditions then hold to rounding, and the usual convergence test
+// confirms them (iterations 0, Summary::active_set_rows). tbvp-thesis-N150
+// (12 active rate rows at the two ends of the move): 15 interior-point
+// iterations -> 12 solves and one factorisation. The phase hands over to
+// the iteration (which starts cold, as below) when the active set would
+// exceed MpcQpOptions::active_set_limit, when the first point violates more
+// than half that many rows (tracking-thesis-N150 rides its rate bounds on
+// 144 rows: a solve per row would cost more than the iteration), when an
+// entering row depends on the active ones with no multiplier to limit it
+// (infeasible or degenerate), or with soft rows.
 //
 // Starting points: a cold solve takes one affine Newton step from u = 0 in
 // full (dynamics and terminal rows then hold exactly) and floors each bound
@@ -142,6 +160,24 @@ struct MpcQpOptions {
   // Summary::unconstrained_optimum; otherwise the interior-point iteration
   // starts as usual (cost: that factorisation, ~1/15 of a cold solve).
   bool unconstrained_check = true;
+  // When the equality-constrained optimum violates some bounds, a dual
+  // active-set phase (Goldfarb-Idnani on the box rows) continues from it with
+  // the same factorisation: it adds the most violated row, moves the
+  // multipliers of the active rows to keep them on their bounds (dropping a
+  // row whose multiplier would turn negative), and repeats. Each row that
+  // enters costs one Newton solve with a unit gradient (no factorisation), so
+  // an optimum with few active rows (tbvp-thesis-N150: the rate limits at the
+  // two ends) is found exactly at a fraction of an interior-point iteration
+  // per row. The phase gives up (and the interior-point iteration runs as
+  // usual) when more rows would be active than this limit, when the
+  // unconstrained optimum already violates more than half of it, when a row
+  // depends on the active ones, or on soft rows. 0 = off. The buffers are
+  // sized at setup (a larger limit in set_options() allocates once).
+  int active_set_limit = 48;
+  // A warm request after a solve that the check (or its active-set phase)
+  // ended runs the check again before any interior-point iteration; if the
+  // check fails, the iteration starts cold.
+  bool warm_check = true;
   bool newton_initial_point = true;  ///< cold start from one projected Newton step.
   double projection_floor = 5.0;     ///< least slack / multiplier after that projection.
   bool center_projection = true;     ///< then raise t l of every hard row to the median.
@@ -197,6 +233,13 @@ struct MpcQpSummary {
   /// The equality-constrained optimum met every bound (MpcQpOptions::
   /// unconstrained_check): solved by one Newton step, no bound active.
   bool unconstrained_optimum = false;
+  /// Rows that the active-set phase of the cold check (MpcQpOptions::
+  /// active_set_limit) fixed at their bounds when it solved the problem (then
+  /// iterations 0); 0 otherwise.
+  int active_set_rows = 0;
+  /// Steps of that phase (rows added plus rows dropped), whether it solved
+  /// the problem or handed over to the interior-point iteration.
+  int active_set_steps = 0;
   /// A warm start was asked for, but the backoff (MpcQpOptions::
   /// warm_backoff_limit) started cold.
   bool warm_skipped = false;
@@ -366,6 +409,20 @@ class MpcQpSolver {
   // set to t = slack, l = 0) if it meets every bound. False leaves a point to
   // discard.
   bool unconstrained_optimum();
+  // Dual active-set phase from the equality-constrained optimum in dx_, du_
+  // (from the zero point x_, u_), with the factorisation of that optimum.
+  // True when it found multipliers that make every hard row feasible; they
+  // are then in the rows' l (others 0) and the gradient they add in bx_.g,
+  // bu_.g. False: no conclusion (the iteration takes over).
+  bool active_set_phase();
+  // Response of (x, u) (flat, stacked) to a unit increase of the multiplier
+  // of hard row r (x rows first, then u rows), with the homogeneous data.
+  void row_response(int r, Eigen::Ref<Eigen::VectorXd> v);
+  // After the phase: corrects the active rows' multipliers (l, and the
+  // gradient in bx_.g, bu_.g) by G_AA dl = -t_A, t_A their slacks at x_ +
+  // dx_, u_ + du_; returns max |t_A| (no correction below 1e-3 tol_primal).
+  double active_set_correction();
+  void size_active_set();  // the buffers of that phase, for options_.active_set_limit
   void compute_residuals();
   void barrier_terms(bool corrector, double sigma_mu);
   bool factorize(bool boosted);  // boosted: regularisation relative to the diagonal
@@ -381,6 +438,10 @@ class MpcQpSolver {
     // The dynamics defects are those of the previous solve with this
     // factorisation (the corrector after its predictor): reuse prd_.
     bool same_defects = false;
+    // Homogeneous data (no defects, terminal rows met, nu0 = 0) and a
+    // gradient that is zero beyond this stage: the backward pass starts
+    // there (a unit row of the active-set phase). -1: the whole horizon.
+    int from_stage = -1;
   };
   void solve_newton(const NewtonSolve& mode);
   // One step of iterative refinement of the last Newton solve (same
@@ -414,8 +475,9 @@ class MpcQpSolver {
   int nx_ = 0, nu_ = 0, nt_ = 0, n_ = 0;
   bool has_solution_ = false;
   int prev_n_ = 0;
-  int blocks_ = 0;          // blocked warm starts in a row (probes included)
-  int warm_skip_left_ = 0;  // cold starts still imposed by the backoff
+  int blocks_ = 0;             // blocked warm starts in a row (probes included)
+  int warm_skip_left_ = 0;     // cold starts still imposed by the backoff
+  bool check_solved_ = false;  // the last solve ended in the check (warm_check)
 
   // data
   std::vector<MatXX> A_, Q_;
@@ -488,6 +550,16 @@ class MpcQpSolver {
   StateVec tx_, tx2_;
   InputVec tu_;
   Eigen::VectorXd products_;  // complementarity products (the centring median)
+  // Active-set phase: responses of the active rows and of the entering one
+  // (columns, stacked x then u), G_AA = E_A' K^{-1} E_A with its Cholesky
+  // factor, the rows and their multipliers, the current primal point.
+  int as_cap_ = 0, as_m_ = 0;  // capacity, rows of the last phase
+  Eigen::MatrixXd as_v_, as_g_, as_l_;
+  std::vector<int> as_row_;
+  std::vector<int> as_comp_;      // per hard row: component in the stacked (x, u)
+  Eigen::VectorXd as_sg_, as_b_;  // per hard row: sign and bound
+  Eigen::VectorXd as_lam_, as_y_, as_w_, as_z_, as_dz_;
+  Eigen::VectorXd as_zero_dyn_, as_zero_prd_;  // the homogeneous data of row_response
   double lin_scale_ = 1.0;
   double objective_constant_ = 0.0;
   double term_penalty_ = 0.0;
