@@ -30,6 +30,9 @@ namespace quadgnc::opt {
 
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// Work of one factorisation in units of one Newton solve (warm_check's
+// bookkeeping): measured 3-4 on the 9-state problems.
+constexpr double kFactorizeWork = 3.0;
 // Stage costs of small fixed size keep their dense products (they vectorise,
 // and a few nonzeros save nothing there): no nonzero lists for Q_k, S_k.
 template <int NX>
@@ -353,6 +356,10 @@ void MpcQpSolver<NX, NU>::setup(const MpcQpDims& dims, const MpcQpOptions& optio
   has_solution_ = false;
   prev_n_ = n_;
   blocks_ = warm_skip_left_ = 0;
+  check_solved_ = false;
+  check_ok_ = true;
+  warm_requests_ = 0;
+  cost_check_ = cost_warm_ = -1.0;
   summary_ = MpcQpSummary{};
 }
 
@@ -980,6 +987,7 @@ void MpcQpSolver<NX, NU>::barrier_terms(bool corrector, double sigma_mu) {
 // ---- Riccati factorisation ------------------------------------------------------
 template <int NX, int NU>
 bool MpcQpSolver<NX, NU>::factorize(bool boosted) {
+  work_ += kFactorizeWork;
   constexpr bool kSmallNu = NU != Eigen::Dynamic && NU <= 4;
   P_[n_] = Q_[n_];
   P_[n_].diagonal() += seg_x(bx_.D, n_);
@@ -1145,6 +1153,7 @@ void MpcQpSolver<NX, NU>::forward_pass(int begin, int end, bool with_nu) {
 
 template <int NX, int NU>
 void MpcQpSolver<NX, NU>::solve_newton(const NewtonSolve& mode) {
+  work_ += 1.0;
   constexpr bool kSmallNu = NU != Eigen::Dynamic && NU <= 4;
   // One backward pass with the current terminal multiplier nu0:
   // p_N = g_N + C' (nu0 - rho_t rterm) (rho_t: the terminal penalty),
@@ -1804,6 +1813,8 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
   };
   summary_ = MpcQpSummary{};
   if (nx_ == 0) throw InputError("MpcQpSolver", "setup() has not been called");
+  work_ = 0.0;
+  path_check_ = path_warm_ = false;
   auto finish = [&](SolveStatus s) -> const MpcQpSummary& {
     // The residuals (and so hx_, hu_) belong to this point on every exit.
     summary_.objective = objective_from_gradient();
@@ -1821,6 +1832,13 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
     has_solution_ = summary_.IsSolutionUsable() || s == SolveStatus::kIterationLimit ||
                     s == SolveStatus::kTimeLimit;
     prev_n_ = n_;
+    // Work of the path this solve took (MpcQpOptions::warm_check).
+    if (path_check_) {
+      cost_check_ = work_;
+      check_ok_ = check_solved_;
+    } else if (path_warm_) {
+      cost_warm_ = work_;
+    }
     if (summary_.warm_restarted) {
       // blocks_ in a row: 1 -> no skip, 2 -> 1, 3 -> 2, 4 -> 4, ... (capped)
       blocks_ = std::min(blocks_ + 1, 30);
@@ -1861,12 +1879,17 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
   // propagation marks the redundant ones.
   std::fill(bx_.drop.begin(), bx_.drop.end(), 0);
   const bool cold = !(warm_shift >= 0 && has_solution_);
-  // A warm request after a solve that the check ended tries the check first
-  // too (MpcQpOptions::warm_check): that solution sits on its bounds, a poor
-  // point to shift for the interior-point iteration. The check overwrites
-  // the iterate, so if it fails the iteration starts cold.
-  const bool check =
-      options_.unconstrained_check && (cold || (options_.warm_check && check_solved_));
+  // A warm request may take the check too (MpcQpOptions::warm_check): the
+  // cheaper of the two paths by the work of its last use, the other one
+  // every 16th request (every 64th after a check that failed, since the check
+  // overwrites the iterate and its failure leaves a cold iteration).
+  bool check = options_.unconstrained_check && cold;
+  if (!cold && options_.unconstrained_check && options_.warm_check) {
+    check = cost_check_ >= 0.0 && (cost_warm_ < 0.0 ? check_solved_ : cost_check_ <= cost_warm_);
+    if (++warm_requests_ % (check_ok_ ? 16 : 64) == 0) check = !check;
+  }
+  path_check_ = check;
+  path_warm_ = !cold;
   check_solved_ = false;
   bool trial = false;
   if (check) {

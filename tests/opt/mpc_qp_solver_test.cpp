@@ -532,6 +532,11 @@ TEST(MpcQp, ACutOffUnconstrainedOptimumFallsBackToTheIteration) {
   }
 }
 
+Mpc p_with_x0(Mpc p, const VectorXd& x0) {
+  p.x0 = x0;
+  return p;
+}
+
 TEST(MpcQp, ActiveSetPhaseFindsTheInteriorPointOptimum) {
   // Random problems with hard bounds (some with terminal rows, one with as
   // many terminal rows as states), each solved twice: with the active-set
@@ -629,6 +634,39 @@ TEST(MpcQp, ActiveSetPhaseOffOrLimitedHandsOverToTheIteration) {
       EXPECT_NEAR(sum.objective, f, 1e-7 * (1.0 + std::abs(f)));
     }
   }
+}
+
+TEST(MpcQp, WarmCheckTakesBothPathsAndAlwaysTheColdAnswer) {
+  // warm_check: a warm request takes the check or the warm-started
+  // iteration, whichever cost less work at its last use, and the other one
+  // every 16th request. Over 40 re-solves with a moving x0 both paths must
+  // be taken, and every answer is the cold optimum.
+  Mpc p = random_mpc(20, 4, 2, 2, 5101u, true, false);
+  MpcQpOptions opt;
+  opt.presolve_check = false;
+  MpcQpSolverX s, cold;
+  load(p, s, opt);
+  load(p, cold, opt);
+  ASSERT_EQ(s.solve().status, SolveStatus::kSolved);
+  int by_check = 0, by_iteration = 0;
+  for (int i = 1; i <= 40; ++i) {
+    const VectorXd x0 = p.x0 * (1.0 + 0.01 * std::sin(0.7 * i));
+    s.set_initial_state(x0);
+    cold.set_initial_state(x0);
+    const auto& w = s.solve(0);
+    ASSERT_EQ(w.status, SolveStatus::kSolved) << "solve " << i << ": " << w.BriefReport();
+    const auto& c = cold.solve();
+    ASSERT_EQ(c.status, SolveStatus::kSolved);
+    EXPECT_NEAR(w.objective, c.objective, 1e-7 * (1.0 + std::abs(c.objective))) << "solve " << i;
+    expect_kkt(p_with_x0(p, x0), s, 1e-7);
+    if (w.warm_started) {
+      ++by_iteration;
+    } else if (w.active_set_rows > 0 || w.unconstrained_optimum) {
+      ++by_check;
+    }
+  }
+  EXPECT_GE(by_check, 2);
+  EXPECT_GE(by_iteration, 2);
 }
 
 TEST(MpcQp, ActiveSetSolvesAllocateNothing) {
@@ -1057,6 +1095,7 @@ TEST(MpcQp, RepeatedlyBlockedWarmStartsBackOffToColdStarts) {
   // 1e-12 the flip back to -x0 warm starts well).
   opt.warm_floor = 1e-6;
   opt.projection_floor = 1.0;
+  opt.warm_check = false;  // every warm request takes the warm-started iteration
   for (int limit : {2, 0}) {
     opt.warm_backoff_limit = limit;
     MpcQpSolverX s, cold;

@@ -174,9 +174,13 @@ struct MpcQpOptions {
   // depends on the active ones, or on soft rows. 0 = off. The buffers are
   // sized at setup (a larger limit in set_options() allocates once).
   int active_set_limit = 48;
-  // A warm request after a solve that the check (or its active-set phase)
-  // ended runs the check again before any interior-point iteration; if the
-  // check fails, the iteration starts cold.
+  // A warm request may also take the check (with its active-set phase)
+  // instead of the warm-started iteration: the solver takes the path whose
+  // last use cost less work (factorisations and Newton solves, counted, so
+  // the choice is deterministic) and tries the other every 16th warm request
+  // (every 64th after a check that failed). The check overwrites the
+  // iterate: if it fails, the iteration starts cold. false: a warm request
+  // always takes the warm-started iteration.
   bool warm_check = true;
   bool newton_initial_point = true;  ///< cold start from one projected Newton step.
   double projection_floor = 5.0;     ///< least slack / multiplier after that projection.
@@ -475,9 +479,16 @@ class MpcQpSolver {
   int nx_ = 0, nu_ = 0, nt_ = 0, n_ = 0;
   bool has_solution_ = false;
   int prev_n_ = 0;
-  int blocks_ = 0;             // blocked warm starts in a row (probes included)
-  int warm_skip_left_ = 0;     // cold starts still imposed by the backoff
-  bool check_solved_ = false;  // the last solve ended in the check (warm_check)
+  int blocks_ = 0;          // blocked warm starts in a row (probes included)
+  int warm_skip_left_ = 0;  // cold starts still imposed by the backoff
+  // warm_check: whether the last solve ended in the check, the path of this
+  // one, the work (Newton solves, a factorisation counted kFactorizeWork) of
+  // this solve and of the last use of each path (-1: none yet).
+  bool check_solved_ = false;
+  bool check_ok_ = true;  // the last solve that took the check ended there
+  bool path_check_ = false, path_warm_ = false;
+  int warm_requests_ = 0;
+  double work_ = 0.0, cost_check_ = -1.0, cost_warm_ = -1.0;
 
   // data
   std::vector<MatXX> A_, Q_;
