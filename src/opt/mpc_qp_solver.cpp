@@ -386,6 +386,7 @@ void MpcQpSolver<NX, NU>::size_active_set() {
   as_row_.assign(static_cast<std::size_t>(as_cap_) + 1, 0);
   for (Eigen::VectorXd* v : {&as_lam_, &as_y_, &as_w_}) v->setZero(as_cap_ + 1);
   as_comp_.assign(2 * static_cast<std::size_t>(nz), 0);
+  as_cidx_.assign(static_cast<std::size_t>(nz), 0);
   as_sg_.setZero(2 * nz);
   as_b_.setZero(2 * nz);
   as_z_.setZero(nz);
@@ -1594,9 +1595,10 @@ void MpcQpSolver<NX, NU>::row_response(int r, Eigen::Ref<Eigen::VectorXd> v) {
   prd_.swap(as_zero_prd_);
   rterm_ = tx2_;
   g(i) = 0.0;
+  // Only the components that carry rows (as_cidx_) are kept.
   const double sg = -B.sg(j);
-  v.head(ex) = sg * dx_.head(ex);
-  v.segment(ex, eu) = sg * du_.head(eu);
+  const int* c = as_cidx_.data();
+  for (int t = 0; t < as_nc_; ++t) v(t) = sg * (c[t] < ex ? dx_(c[t]) : du_(c[t] - ex));
 }
 
 template <int NX, int NU>
@@ -1615,19 +1617,29 @@ bool MpcQpSolver<NX, NU>::active_set_phase() {
   // Cholesky factor grows by one row per entering row.
   const int limit = std::min(options_.active_set_limit, as_cap_);
   if (limit == 0 || bx_.m != bx_.nh || bu_.m != bu_.nh) return false;
-  const int ex = (n_ + 1) * nx_, eu = n_ * nu_, nz = ex + eu;
+  const int ex = (n_ + 1) * nx_, eu = n_ * nu_;
   const int nrx = bx_.nh, nr = bx_.nh + bu_.nh;
-  auto z = as_z_.head(nz);
-  z.head(ex) = x_.head(ex) + dx_.head(ex);
-  z.segment(ex, eu) = u_.head(eu) + du_.head(eu);
+  // The point and the responses are kept on the components that carry rows
+  // only (the stacked (x, u) index of each in as_cidx_; the rows of one
+  // component are adjacent in the compact lists): tbvp-thesis-N150 has rows
+  // on 7 of its 12 components per stage.
+  int nc = 0;
   for (int r = 0; r < nr; ++r) {
     const bool is_x = r < nrx;
     const Boxes& B = is_x ? bx_ : bu_;
     const int j = is_x ? r : r - nrx;
-    as_comp_[r] = B.idx[j] + (is_x ? 0 : ex);
+    const int c = B.idx[j] + (is_x ? 0 : ex);
+    if (nc == 0 || as_cidx_[nc - 1] != c) {
+      as_cidx_[nc] = c;
+      as_z_(nc) = is_x ? x_(c) + dx_(c) : u_(c - ex) + du_(c - ex);
+      ++nc;
+    }
+    as_comp_[r] = nc - 1;
     as_sg_(r) = B.sg(j);
     as_b_(r) = B.b(j);
   }
+  as_nc_ = nc;
+  auto z = as_z_.head(nc);
   gx_.head(ex).setZero();
   gu_.head(eu).setZero();
   const int* comp_of = as_comp_.data();
@@ -1637,29 +1649,25 @@ bool MpcQpSolver<NX, NU>::active_set_phase() {
   auto comp = [comp_of](int r) { return comp_of[r]; };
   auto sign = [sg_of](int r) { return sg_of[r]; };
   auto slack = [=](int r) { return sg_of[r] * (zp[comp_of[r]] - b_of[r]); };
-  // Most violated row beyond tol (-1: none), how many are, and whether every
-  // slack is a number.
+  // Most violated row beyond tol (-1: none). The point stays finite (checked
+  // at the start and on every response), so the scan needs no NaN test.
   const double tol = 0.1 * options_.tol_primal;
-  int violated = 0;
-  bool finite = true;
   auto most_violated = [&] {
     int arg = -1;
     double tmin = -tol;
-    violated = 0;
     for (int r = 0; r < nr; ++r) {
       const double t = slack(r);
-      finite = finite && std::isfinite(t);
-      if (t < -tol) {
-        ++violated;
-        if (t < tmin) tmin = t, arg = r;
-      }
+      if (t < tmin) tmin = t, arg = r;
     }
     return arg;
   };
-  int m = 0, pending = most_violated();
+  if (!z.allFinite()) return false;
   // An optimum that violates many rows has many active ones: the iteration
   // is then cheaper than one solve per row.
-  if (!finite || 2 * violated > limit) return false;
+  int violated = 0;
+  for (int r = 0; r < nr; ++r) violated += slack(r) < -tol ? 1 : 0;
+  if (2 * violated > limit) return false;
+  int m = 0, pending = most_violated();
   double lam_p = 0.0;
   bool entering = pending >= 0;  // the pending row's response is still to be formed
   const int max_steps = 3 * limit;
@@ -1667,7 +1675,6 @@ bool MpcQpSolver<NX, NU>::active_set_phase() {
   for (int step = 0;; ++step) {
     if (pending < 0) {
       pending = most_violated();
-      if (!finite) return false;
       if (pending < 0) break;
       if (m >= limit) return false;
       lam_p = 0.0;
@@ -1675,7 +1682,10 @@ bool MpcQpSolver<NX, NU>::active_set_phase() {
     }
     if (step >= max_steps) return false;
     summary_.active_set_steps = step + 1;
-    if (entering) row_response(pending, as_v_.col(m));
+    if (entering) {
+      row_response(pending, as_v_.col(m));
+      if (!as_v_.col(m).head(nc).allFinite()) return false;
+    }
     entering = false;
     const auto vp = as_v_.col(m);
     // w = G_Ap, y = L^{-1} w, delta = G_pp - y'y (the entering row's pivot),
@@ -1709,9 +1719,9 @@ bool MpcQpSolver<NX, NU>::active_set_phase() {
     if (!(s < kInf)) return false;
     as_lam_.head(m) -= s * as_w_.head(m);
     lam_p += s;
-    as_dz_.head(nz).noalias() = as_v_.topLeftCorner(nz, m) * as_w_.head(m);
-    z += s * vp;
-    z -= s * as_dz_.head(nz);
+    as_dz_.head(nc).noalias() = as_v_.topLeftCorner(nc, m) * as_w_.head(m);
+    z += s * vp.head(nc);
+    z -= s * as_dz_.head(nc);
     if (s_full <= s_part) {
       as_row_[m] = pending;
       as_lam_(m) = lam_p;

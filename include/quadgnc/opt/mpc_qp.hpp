@@ -562,12 +562,15 @@ class MpcQpSolver {
   InputVec tu_;
   Eigen::VectorXd products_;  // complementarity products (the centring median)
   // Active-set phase: responses of the active rows and of the entering one
-  // (columns, stacked x then u), G_AA = E_A' K^{-1} E_A with its Cholesky
-  // factor, the rows and their multipliers, the current primal point.
+  // (columns, on the components that carry rows), the Cholesky factor of
+  // G_AA = E_A' K^{-1} E_A, the rows and their multipliers, the current
+  // primal point (same components).
   int as_cap_ = 0, as_m_ = 0;  // capacity, rows of the last phase
-  Eigen::MatrixXd as_v_, as_g_, as_l_;
+  Eigen::MatrixXd as_v_, as_l_;
   std::vector<int> as_row_;
-  std::vector<int> as_comp_;      // per hard row: component in the stacked (x, u)
+  std::vector<int> as_comp_;      // per hard row: index of its component among as_cidx_
+  std::vector<int> as_cidx_;      // components that carry rows (stacked (x, u) index)
+  int as_nc_ = 0;                 // how many
   Eigen::VectorXd as_sg_, as_b_;  // per hard row: sign and bound
   Eigen::VectorXd as_lam_, as_y_, as_w_, as_z_, as_dz_;
   Eigen::VectorXd as_zero_dyn_, as_zero_prd_;  // the homogeneous data of row_response
