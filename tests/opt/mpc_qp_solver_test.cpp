@@ -669,26 +669,35 @@ TEST(MpcQp, WarmCheckTakesBothPathsAndAlwaysTheColdAnswer) {
   EXPECT_GE(by_iteration, 2);
 }
 
-TEST(MpcQp, ActiveSetSolvesAllocateNothing) {
-  // Cold, warm (the check again, warm_check) and with a shorter horizon, on
-  // a problem that the active-set phase solves.
-  Mpc p = random_mpc(20, 4, 2, 2, 5101u, true, false);
+// Allocations made by `resolves` on s, loaded with p (no presolve) and
+// solved once before.
+template <class Resolves>
+std::size_t allocations_of(const Mpc& p, MpcQpSolverX& s, Resolves&& resolves,
+                           int active_set_limit = MpcQpOptions{}.active_set_limit) {
   MpcQpOptions opt;
   opt.presolve_check = false;
-  MpcQpSolverX s;
+  opt.active_set_limit = active_set_limit;
   load(p, s, opt);
   s.solve();
-  ASSERT_GE(s.summary().active_set_rows, 2);
-  std::size_t allocations = 0;
-  {
-    quadgnc::test::AllocationScope scope;
-    s.solve();
+  quadgnc::test::AllocationScope scope;
+  resolves();
+  return scope.count();
+}
+
+TEST(MpcQp, ActiveSetSolvesAllocateNothing) {
+  // Cold, warm (warm_check may take the check) and with a shorter horizon,
+  // on a problem that the active-set phase solves.
+  const Mpc p = random_mpc(20, 4, 2, 2, 5101u, true, false);
+  MpcQpSolverX s;
+  int rows = 0;
+  const std::size_t allocations = allocations_of(p, s, [&] {
+    rows = s.solve().active_set_rows;
     s.solve(0);
     s.set_horizon(15);
     s.solve(1);
-    allocations = scope.count();
-  }
+  });
   EXPECT_EQ(allocations, 0u);
+  EXPECT_GE(rows, 2);
 }
 
 TEST(MpcQp, DoubleIntegratorMinimumEnergyClosedForm) {
@@ -998,19 +1007,26 @@ TEST(MpcQp, NewtonRefinementSolvesEveryTerminalProblem) {
   // 180 random problems with two terminal rows, bounds and (one in three)
   // soft rows. Near the end the barrier terms reach 1e12 and the dual
   // residual of an unrefined Newton step can stall above tol_dual: measured
-  // on this build with newton_refinement = 0, one of them ends
-  // solved-inaccurate; with the refinement none does.
-  for (unsigned seed = 1; seed <= 60; ++seed) {
-    for (int variant = 0; variant < 3; ++variant) {
-      Mpc p = random_mpc(12 + 4 * variant, 3 + variant % 2, 2, 2, 1000u + seed, true, variant == 2);
-      MpcQpOptions opt;
-      opt.presolve_check = false;
-      MpcQpSolverX s;
-      load(p, s, opt);
-      const auto& sum = s.solve();
-      ASSERT_EQ(sum.status, SolveStatus::kSolved)
-          << "seed " << seed << " variant " << variant << ": " << sum.BriefReport();
-      expect_kkt(p, s, 1e-6);
+  // on this build with newton_refinement = 0 (and the active-set phase
+  // off, so that the iteration solves them all), one of them ends
+  // solved-inaccurate; with the refinement none does. The default (phase on)
+  // must solve them all too.
+  for (const int limit : {0, MpcQpOptions{}.active_set_limit}) {
+    for (unsigned seed = 1; seed <= 60; ++seed) {
+      for (int variant = 0; variant < 3; ++variant) {
+        Mpc p =
+            random_mpc(12 + 4 * variant, 3 + variant % 2, 2, 2, 1000u + seed, true, variant == 2);
+        MpcQpOptions opt;
+        opt.presolve_check = false;
+        opt.active_set_limit = limit;
+        MpcQpSolverX s;
+        load(p, s, opt);
+        const auto& sum = s.solve();
+        ASSERT_EQ(sum.status, SolveStatus::kSolved)
+            << "limit " << limit << " seed " << seed << " variant " << variant << ": "
+            << sum.BriefReport();
+        expect_kkt(p, s, 1e-6);
+      }
     }
   }
 }
@@ -1261,19 +1277,13 @@ TEST(MpcQp, RefinedSolveAllocatesNothing) {
   // A terminal problem whose unrefined iteration ends solved_inaccurate on
   // the Release build (dual residual 2.2e-8 > tol_dual 1e-8): the refined
   // corrector steps solve it (9e-11), with no allocation.
-  Mpc p = random_mpc(16, 4, 2, 2, 1049u, true, false);
-  MpcQpOptions opt;
-  opt.presolve_check = false;
+  const Mpc p = random_mpc(16, 4, 2, 2, 1049u, true, false);
   MpcQpSolverX s;
-  load(p, s, opt);
-  s.solve();
-  std::size_t allocations = 0;
-  {
-    quadgnc::test::AllocationScope scope;
-    s.solve();
-    allocations = scope.count();
-  }
-  EXPECT_EQ(allocations, 0u);
+  // (The active-set phase, which solves it without iterating, is off.)
+  EXPECT_EQ(allocations_of(
+                p, s, [&] { s.solve(); }, 0),
+            0u);
+  EXPECT_GE(s.summary().iterations, 1);
   ASSERT_EQ(s.summary().status, SolveStatus::kSolved) << s.summary().BriefReport();
   expect_kkt(p, s, 1e-7);
 }
