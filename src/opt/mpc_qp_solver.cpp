@@ -393,6 +393,10 @@ void MpcQpSolver<NX, NU>::size_active_set() {
   as_dz_.setZero(nz);
   as_zero_dyn_.setZero(Eigen::Index{dims_.horizon} * nx_);
   as_zero_prd_.setZero(Eigen::Index{dims_.horizon} * nx_);
+  keep_x_.setZero(Eigen::Index{dims_.horizon + 1} * nx_);
+  keep_pi_.setZero(Eigen::Index{dims_.horizon + 1} * nx_);
+  keep_u_.setZero(Eigen::Index{dims_.horizon} * nu_);
+  keep_nu_ = StateVec::Zero(nx_);
 }
 
 template <int NX, int NU>
@@ -1891,8 +1895,8 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
   const bool cold = !(warm_shift >= 0 && has_solution_);
   // A warm request may take the check too (MpcQpOptions::warm_check): the
   // cheaper of the two paths by the work of its last use, the other one
-  // every 16th request (every 64th after a check that failed, since the check
-  // overwrites the iterate and its failure leaves a cold iteration).
+  // every 16th request (every 64th after a check that failed: its work is
+  // then lost).
   bool check = options_.unconstrained_check && cold;
   if (!cold && options_.unconstrained_check && options_.warm_check) {
     check = cost_check_ >= 0.0 && (cost_warm_ < 0.0 ? check_solved_ : cost_check_ <= cost_warm_);
@@ -1902,10 +1906,29 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
   path_warm_ = !cold;
   check_solved_ = false;
   bool trial = false;
+  // The check overwrites the iterate: on a warm request it is kept aside
+  // (four copies) and put back if the check fails, so that the warm start
+  // still runs.
+  const int ex = (n_ + 1) * nx_, eu = n_ * nu_;
+  const bool keep = check && !cold;
+  if (keep) {
+    keep_x_.head(ex) = x_.head(ex);
+    keep_u_.head(eu) = u_.head(eu);
+    keep_pi_.head(ex) = pi_.head(ex);
+    keep_nu_ = tnu_;
+  }
+  auto abandon_check = [&] {
+    summary_.active_set_rows = 0;
+    if (!keep) return;
+    x_.head(ex) = keep_x_.head(ex);
+    u_.head(eu) = keep_u_.head(eu);
+    pi_.head(ex) = keep_pi_.head(ex);
+    tnu_ = keep_nu_;
+  };
   if (check) {
     trial = unconstrained_optimum();
-    if (!trial) summary_.active_set_rows = 0;
-    warm_shift = -1;
+    if (!trial) abandon_check();
+    if (!keep) warm_shift = -1;
   }
   auto presolve_and_start = [&] {
     const bool propagate = options_.presolve_check || options_.drop_redundant_rows;
@@ -1958,7 +1981,7 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
     }
     if (trial) {
       trial = false;
-      summary_.active_set_rows = 0;
+      abandon_check();
       if (!presolve_and_start()) return infeasible();
       m = std::max(1, complementarity_count());
       it = -1;

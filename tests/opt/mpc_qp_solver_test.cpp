@@ -684,6 +684,35 @@ std::size_t allocations_of(const Mpc& p, MpcQpSolverX& s, Resolves&& resolves,
   return scope.count();
 }
 
+TEST(MpcQp, AFailedWarmCheckStillWarmStarts) {
+  // After a solve that the active-set phase ended, a warm request takes the
+  // check again; with the limit lowered below that active set the check
+  // fails, and the warm-started iteration runs from the kept iterate (not a
+  // cold start) to the same optimum, allocating nothing.
+  const Mpc p = random_mpc(20, 4, 2, 2, 5101u, true, false);
+  MpcQpOptions opt;
+  opt.presolve_check = false;
+  MpcQpSolverX s;
+  load(p, s, opt);
+  const double f = s.solve().objective;
+  ASSERT_GE(s.summary().active_set_rows, 2);
+  opt.active_set_limit = 1;
+  s.set_options(opt);
+  std::size_t allocations = 0;
+  {
+    quadgnc::test::AllocationScope scope;
+    s.solve(0);
+    allocations = scope.count();
+  }
+  EXPECT_EQ(allocations, 0u);
+  const auto& w = s.summary();
+  ASSERT_EQ(w.status, SolveStatus::kSolved) << w.BriefReport();
+  EXPECT_TRUE(w.warm_started);
+  EXPECT_EQ(w.active_set_rows, 0);
+  EXPECT_NEAR(w.objective, f, 1e-7 * (1.0 + std::abs(f)));
+  expect_kkt(p, s, 1e-7);
+}
+
 TEST(MpcQp, ActiveSetSolvesAllocateNothing) {
   // Cold, warm (warm_check may take the check) and with a shorter horizon,
   // on a problem that the active-set phase solves.

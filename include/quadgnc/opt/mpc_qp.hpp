@@ -178,8 +178,8 @@ struct MpcQpOptions {
   // instead of the warm-started iteration: the solver takes the path whose
   // last use cost less work (factorisations and Newton solves, counted, so
   // the choice is deterministic) and tries the other every 16th warm request
-  // (every 64th after a check that failed). The check overwrites the
-  // iterate: if it fails, the iteration starts cold. false: a warm request
+  // (every 64th after a check that failed). If the check fails, the
+  // warm-started iteration runs from the kept iterate. false: a warm request
   // always takes the warm-started iteration.
   bool warm_check = true;
   bool newton_initial_point = true;  ///< cold start from one projected Newton step.
@@ -574,6 +574,9 @@ class MpcQpSolver {
   Eigen::VectorXd as_sg_, as_b_;  // per hard row: sign and bound
   Eigen::VectorXd as_lam_, as_y_, as_w_, as_z_, as_dz_;
   Eigen::VectorXd as_zero_dyn_, as_zero_prd_;  // the homogeneous data of row_response
+  // The iterate that a warm request's check overwrites (put back if it fails).
+  Eigen::VectorXd keep_x_, keep_u_, keep_pi_;
+  StateVec keep_nu_;
   double lin_scale_ = 1.0;
   double objective_constant_ = 0.0;
   double term_penalty_ = 0.0;
