@@ -33,6 +33,12 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // Work of one factorisation in units of one Newton solve (warm_check's
 // bookkeeping): measured 3-4 on the 9-state problems.
 constexpr double kFactorizeWork = 3.0;
+// steady_clock now, in us (the active-set phase's time budget).
+double steady_us() {
+  return std::chrono::duration<double, std::micro>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
 // Stage costs of small fixed size keep their dense products (they vectorise,
 // and a few nonzeros save nothing there): no nonzero lists for Q_k, S_k.
 template <int NX>
@@ -1685,6 +1691,9 @@ bool MpcQpSolver<NX, NU>::active_set_phase() {
       entering = true;
     }
     if (step >= max_steps) return false;
+    // The time budget (MpcQpOptions::time_limit_us): the iteration that takes
+    // over then reports the time limit.
+    if (deadline_us_ > 0.0 && step % 4 == 3 && steady_us() > deadline_us_) return false;
     summary_.active_set_steps = step + 1;
     if (entering) {
       row_response(pending, as_v_.col(m));
@@ -1758,6 +1767,8 @@ bool MpcQpSolver<NX, NU>::active_set_phase() {
       }
     }
   }
+  // Multipliers that overflowed would pass the residual tests unseen.
+  if (!as_lam_.head(m).allFinite()) return false;
   for (int a = 0; a < m; ++a) {
     const int r = as_row_[a];
     Boxes& B = r < nrx ? bx_ : bu_;
@@ -1795,6 +1806,7 @@ double MpcQpSolver<NX, NU>::active_set_correction() {
     for (int b = a + 1; b < m; ++b) as_y_(a) -= L(b, a) * as_y_(b);
     as_y_(a) /= L(a, a);
   }
+  if (!as_y_.head(m).allFinite()) return err;
   for (int a = 0; a < m; ++a) {
     const int r = as_row_[a];
     Boxes& B = r < nrx ? bx_ : bu_;
@@ -1829,6 +1841,7 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
   if (nx_ == 0) throw InputError("MpcQpSolver", "setup() has not been called");
   work_ = 0.0;
   path_check_ = path_warm_ = false;
+  deadline_us_ = options_.time_limit_us > 0.0 ? steady_us() + options_.time_limit_us : 0.0;
   auto finish = [&](SolveStatus s) -> const MpcQpSummary& {
     // The residuals (and so hx_, hu_) belong to this point on every exit.
     summary_.objective = objective_from_gradient();

@@ -1348,6 +1348,17 @@ TEST(MpcQp, IterationAndTimeLimitsAreHonoured) {
   EXPECT_TRUE(b.status == SolveStatus::kTimeLimit || b.status == SolveStatus::kSolvedInaccurate);
   EXPECT_LE(b.iterations, 2);
   EXPECT_LT(us, 5000.0);
+  // The active-set phase honours the budget too: a problem it solves in 20
+  // steps stops it within four (the iteration then reports the limit).
+  const Mpc q = random_mpc(20, 4, 2, 2, 5101u, true, false);
+  MpcQpSolverX t;
+  load(q, t, opt);
+  const auto& c = t.solve();
+  EXPECT_TRUE(c.status == SolveStatus::kTimeLimit || c.status == SolveStatus::kSolvedInaccurate)
+      << c.BriefReport();
+  EXPECT_GE(c.active_set_steps, 1);
+  EXPECT_LE(c.active_set_steps, 4);
+  EXPECT_EQ(c.active_set_rows, 0);
 }
 
 TEST(MpcQp, InvalidInputThrowsInputErrorNamingTheField) {

@@ -157,8 +157,10 @@ struct MpcQpOptions {
   // equality-constrained optimum, one factorisation). If that point meets
   // every bound, it is the optimum with all bound multipliers 0 (the KKT
   // conditions hold exactly), and the solve ends there with iterations 0 and
-  // Summary::unconstrained_optimum; otherwise the interior-point iteration
-  // starts as usual (cost: that factorisation, ~1/15 of a cold solve).
+  // Summary::unconstrained_optimum; otherwise the active-set phase below
+  // continues from it, and if that does not end the solve either, the
+  // interior-point iteration starts as usual (cost: that factorisation,
+  // ~1/15 of a cold solve, plus the phase's solves).
   bool unconstrained_check = true;
   // When the equality-constrained optimum violates some bounds, a dual
   // active-set phase (Goldfarb-Idnani on the box rows) continues from it with
@@ -489,6 +491,7 @@ class MpcQpSolver {
   bool path_check_ = false, path_warm_ = false;
   int warm_requests_ = 0;
   double work_ = 0.0, cost_check_ = -1.0, cost_warm_ = -1.0;
+  double deadline_us_ = 0.0;  // steady clock of this solve's time limit (0: none)
 
   // data
   std::vector<MatXX> A_, Q_;
