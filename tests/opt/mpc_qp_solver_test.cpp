@@ -537,6 +537,15 @@ Mpc p_with_x0(Mpc p, const VectorXd& x0) {
   return p;
 }
 
+// Solves p (no presolve) with the given active-set limit.
+const quadgnc::opt::MpcQpSummary& solve_with_limit(const Mpc& p, MpcQpSolverX& s, int limit) {
+  MpcQpOptions opt;
+  opt.presolve_check = false;
+  opt.active_set_limit = limit;
+  load(p, s, opt);
+  return s.solve();
+}
+
 TEST(MpcQp, ActiveSetPhaseFindsTheInteriorPointOptimum) {
   // Random problems with hard bounds (some with terminal rows, one with as
   // many terminal rows as states), each solved twice: with the active-set
@@ -616,12 +625,8 @@ TEST(MpcQp, ActiveSetPhaseOffOrLimitedHandsOverToTheIteration) {
   int rows = 0;
   double f = 0.0;
   for (const int limit : {48, 0, 1}) {
-    MpcQpOptions opt;
-    opt.presolve_check = false;
-    opt.active_set_limit = limit;
     MpcQpSolverX s;
-    load(p, s, opt);
-    const auto& sum = s.solve();
+    const auto& sum = solve_with_limit(p, s, limit);
     ASSERT_EQ(sum.status, SolveStatus::kSolved) << "limit " << limit << ": " << sum.BriefReport();
     expect_kkt(p, s, 1e-7);
     if (limit == 48) {
@@ -1045,12 +1050,8 @@ TEST(MpcQp, NewtonRefinementSolvesEveryTerminalProblem) {
       for (int variant = 0; variant < 3; ++variant) {
         Mpc p =
             random_mpc(12 + 4 * variant, 3 + variant % 2, 2, 2, 1000u + seed, true, variant == 2);
-        MpcQpOptions opt;
-        opt.presolve_check = false;
-        opt.active_set_limit = limit;
         MpcQpSolverX s;
-        load(p, s, opt);
-        const auto& sum = s.solve();
+        const auto& sum = solve_with_limit(p, s, limit);
         ASSERT_EQ(sum.status, SolveStatus::kSolved)
             << "limit " << limit << " seed " << seed << " variant " << variant << ": "
             << sum.BriefReport();
