@@ -33,6 +33,22 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // Work of one factorisation in units of one Newton solve (warm_check's
 // bookkeeping): measured 3-4 on the 9-state problems.
 constexpr double kFactorizeWork = 3.0;
+// y <- L^{-1} y and y <- L^{-T} y on the leading m x m block of a lower
+// triangular L (the active-set phase's factor of G_AA).
+template <typename MatL>
+void lower_solve(const MatL& L, int m, Eigen::VectorXd& y) {
+  for (int a = 0; a < m; ++a) {
+    for (int b = 0; b < a; ++b) y(a) -= L(a, b) * y(b);
+    y(a) /= L(a, a);
+  }
+}
+template <typename MatL>
+void lower_tsolve(const MatL& L, int m, Eigen::VectorXd& y) {
+  for (int a = m - 1; a >= 0; --a) {
+    for (int b = a + 1; b < m; ++b) y(a) -= L(b, a) * y(b);
+    y(a) /= L(a, a);
+  }
+}
 // steady_clock now, in us (the active-set phase's time budget).
 double steady_us() {
   return std::chrono::duration<double, std::micro>(
@@ -1704,18 +1720,12 @@ bool MpcQpSolver<NX, NU>::active_set_phase() {
     // w = G_Ap, y = L^{-1} w, delta = G_pp - y'y (the entering row's pivot),
     // w <- G_AA^{-1} G_Ap = L^{-T} y: the active multipliers fall by s w.
     const double gpp = sign(pending) * vp(comp(pending));
+    for (int a = 0; a < m; ++a) as_y_(a) = sign(as_row_[a]) * vp(comp(as_row_[a]));
+    lower_solve(L, m, as_y_);
     double delta = gpp;
-    for (int a = 0; a < m; ++a) {
-      double y = sign(as_row_[a]) * vp(comp(as_row_[a]));
-      for (int b = 0; b < a; ++b) y -= L(a, b) * as_y_(b);
-      as_y_(a) = y / L(a, a);
-      delta -= as_y_(a) * as_y_(a);
-    }
-    for (int a = m - 1; a >= 0; --a) {
-      double w = as_y_(a);
-      for (int b = a + 1; b < m; ++b) w -= L(b, a) * as_w_(b);
-      as_w_(a) = w / L(a, a);
-    }
+    for (int a = 0; a < m; ++a) delta -= as_y_(a) * as_y_(a);
+    as_w_.head(m) = as_y_.head(m);
+    lower_tsolve(L, m, as_w_);
     const double t_p = slack(pending);
     const double s_full = delta > 1e-11 * gpp ? -t_p / delta : kInf;
     double s_part = kInf;
@@ -1797,15 +1807,8 @@ double MpcQpSolver<NX, NU>::active_set_correction() {
   }
   if (err <= 1e-3 * options_.tol_primal) return err;
   // dl = G_AA^{-1} (-t_A) by the phase's Cholesky factor.
-  const auto& L = as_l_;
-  for (int a = 0; a < m; ++a) {
-    for (int b = 0; b < a; ++b) as_y_(a) -= L(a, b) * as_y_(b);
-    as_y_(a) /= L(a, a);
-  }
-  for (int a = m - 1; a >= 0; --a) {
-    for (int b = a + 1; b < m; ++b) as_y_(a) -= L(b, a) * as_y_(b);
-    as_y_(a) /= L(a, a);
-  }
+  lower_solve(as_l_, m, as_y_);
+  lower_tsolve(as_l_, m, as_y_);
   if (!as_y_.head(m).allFinite()) return err;
   for (int a = 0; a < m; ++a) {
     const int r = as_row_[a];
