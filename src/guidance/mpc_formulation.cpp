@@ -366,6 +366,10 @@ const opt::MpcQpSummary& MpcGuidanceSolver::solve(const MpcFormulation& f, bool 
       summary_.warm_skipped = summary_.warm_skipped || a.warm_skipped;
       summary_.dropped_rows += a.dropped_rows;
       summary_.unconstrained_optimum = summary_.unconstrained_optimum && a.unconstrained_optimum;
+      summary_.active_set_rows += a.active_set_rows;
+      summary_.active_set_steps += a.active_set_steps;
+      summary_.polished = summary_.polished || a.polished;
+      summary_.polish_tries += a.polish_tries;
     }
   } else {
     summary_ = impl_->coupled.solve(shift);

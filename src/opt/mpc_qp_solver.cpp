@@ -148,6 +148,8 @@ std::string MpcQpSummary::BriefReport() const {
      << objective << ", primal residual " << primal_residual << ", dual residual " << dual_residual
      << ", gap " << gap << ", time " << solve_time_us << " us"
      << (warm_started ? " (warm)" : " (cold)");
+  if (active_set_rows > 0) os << ", active-set phase: " << active_set_rows << " rows";
+  if (polished) os << ", crossover";
   return os.str();
 }
 
@@ -233,8 +235,9 @@ void MpcQpSolver<NX, NU>::Boxes::resize(int n) {
   // Each variable gives at most two rows.
   idx.assign(2 * static_cast<std::size_t>(n), 0);
   drop.assign(static_cast<std::size_t>(n), 0);
+  act.assign(2 * static_cast<std::size_t>(n), 0);
   for (Eigen::VectorXd* v :
-       {&sg, &b, &cw, &wd, &t, &l, &s, &e, &dt, &dl, &ds, &de, &r, &rb, &a, &d, &pt, &ps})
+       {&sg, &b, &cw, &wd, &t, &l, &s, &e, &dt, &dl, &ds, &de, &r, &rb, &a, &d, &pt, &ps, &kt, &kl})
     v->setZero(2 * Eigen::Index{n});
   m = nh = 0;
 }
@@ -1605,7 +1608,7 @@ void MpcQpSolver<NX, NU>::row_response(int r, Eigen::Ref<Eigen::VectorXd> v) {
   // the Newton step for the gradient e_i with no defects and the terminal
   // rows met.
   // gx_, gu_ are 0 but for this row's entry (set and cleared here).
-  const int ex = (n_ + 1) * nx_, eu = n_ * nu_;
+  const int ex = (n_ + 1) * nx_;
   const bool is_x = r < bx_.nh;
   const Boxes& B = is_x ? bx_ : bu_;
   const int j = is_x ? r : r - bx_.nh;
@@ -1820,6 +1823,129 @@ double MpcQpSolver<NX, NU>::active_set_correction() {
   return err;
 }
 
+// ---- crossover: the equality-constrained QP on the iteration's active set ----
+template <int NX, int NU>
+std::uint64_t MpcQpSolver<NX, NU>::active_signature() const {
+  std::uint64_t h = 1469598103934665603ULL;  // FNV-1a over the active rows' numbers
+  std::uint64_t base = 0;
+  for (const Boxes* B : {&bx_, &bu_}) {
+    for (int j = 0; j < B->nh; ++j) {
+      if (B->l(j) > B->t(j)) {
+        h ^= base + static_cast<std::uint64_t>(j) + 1;
+        h *= 1099511628211ULL;
+      }
+    }
+    base += static_cast<std::uint64_t>(B->m);
+  }
+  return h;
+}
+
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::restore_polished() {
+  const int ex = (n_ + 1) * nx_, eu = n_ * nu_;
+  x_.head(ex) = keep_x_.head(ex);
+  u_.head(eu) = keep_u_.head(eu);
+  pi_.head(ex) = keep_pi_.head(ex);
+  tnu_ = keep_nu_;
+  for (Boxes* B : {&bx_, &bu_}) {
+    B->t.head(B->m) = B->kt.head(B->m);
+    B->l.head(B->m) = B->kl.head(B->m);
+  }
+}
+
+template <int NX, int NU>
+bool MpcQpSolver<NX, NU>::polish() {
+  // Near its end the iteration knows the active set long before the
+  // complementarity products reach the tolerances: on tracking-thesis-N150
+  // the last six of twelve iterations only shrink them, at a factorisation
+  // each. With the set fixed (rows with l > t on their bounds, the others
+  // left out) the QP is equality constrained. Its solution comes from the
+  // augmented Lagrangian with penalty rho on the active rows: each solve
+  // minimises J - l' c_A + rho/2 |c_A|^2 under the dynamics (c_A the active
+  // rows' slacks), then l <- l - rho c_A. The Newton matrix is the
+  // iteration's with D = rho on the active components, one factorisation;
+  // the error in c_A shrinks by ~ 1 / (1 + rho sigma) per solve (sigma the
+  // smallest curvature of J along the active rows), so a penalty of 1e8 of
+  // the Hessian scale meets tol_primal in one or two solves.
+  if (bx_.nh != bx_.m || bu_.nh != bu_.m) return false;  // soft rows: not handled
+  const int ex = (n_ + 1) * nx_, eu = n_ * nu_;
+  keep_x_.head(ex) = x_.head(ex);
+  keep_u_.head(eu) = u_.head(eu);
+  keep_pi_.head(ex) = pi_.head(ex);
+  keep_nu_ = tnu_;
+  double scale = 1.0;
+  for (int k = 0; k <= n_; ++k) {
+    scale = std::max(scale, Q_[k].diagonal().cwiseAbs().maxCoeff());
+    if (k < n_) scale = std::max(scale, R_[k].diagonal().cwiseAbs().maxCoeff());
+  }
+  const double rho = 1e8 * scale;
+  bx_.D.head(ex).setZero();
+  bu_.D.head(eu).setZero();
+  for (Boxes* B : {&bx_, &bu_}) {
+    B->kt.head(B->m) = B->t.head(B->m);
+    B->kl.head(B->m) = B->l.head(B->m);
+    for (int j = 0; j < B->m; ++j) {
+      const bool on = B->l(j) > B->t(j);
+      B->act[j] = on ? 1 : 0;
+      if (on) {
+        B->D(B->idx[j]) += rho;
+      } else {
+        B->l(j) = 0.0;
+      }
+    }
+  }
+  if (!factorize_robust()) {
+    restore_polished();
+    return false;
+  }
+  auto slack = [](const Boxes& B, const Eigen::VectorXd& y, int j) {
+    return B.sg(j) * (y(B.idx[j]) - B.b(j));
+  };
+  constexpr int kSolves = 4;
+  double cprev = kInf;
+  for (int pass = 0; pass < kSolves; ++pass) {
+    compute_residuals();  // H z + q, defects; B.g = sum of sg l
+    for (auto [B, y] : {std::pair{&bx_, &x_}, std::pair{&bu_, &u_}})
+      for (int j = 0; j < B->m; ++j)
+        if (B->act[j] != 0) B->g(B->idx[j]) -= B->sg(j) * rho * slack(*B, *y, j);
+    gx_.segment(nx_, ex - nx_) = hx_.segment(nx_, ex - nx_) - bx_.g.segment(nx_, ex - nx_);
+    gu_.head(eu) = hu_.head(eu) - bu_.g.head(eu);
+    solve_newton({});
+    take_primal_step(1.0);
+    double cmax = 0.0;
+    for (auto [B, y] : {std::pair{&bx_, &x_}, std::pair{&bu_, &u_}}) {
+      for (int j = 0; j < B->m; ++j) {
+        if (B->act[j] == 0) continue;
+        const double c = slack(*B, *y, j);
+        B->l(j) -= rho * c;
+        cmax = std::max(cmax, std::abs(c));
+      }
+    }
+#ifdef QUADGNC_OPT_TRACE
+    std::fprintf(stderr, "polish solve %d: max |c_A| %.3e\n", pass, cmax);
+#endif
+    if (!(cmax <= (pass == 0 ? 1e3 * options_.tol_primal : 0.1 * cprev))) {
+      // Not converging: the rows taken as active contradict each other, or
+      // the penalty is too weak along them.
+      restore_polished();
+      return false;
+    }
+    if (cmax <= 1e-3 * options_.tol_primal) break;
+    cprev = cmax;
+  }
+  // The rows as the convergence test reads them: slack max(0, c) (an idle
+  // row that the point violates fails the primal test), multiplier >= 0 (a
+  // negative one, clamped, fails stationarity).
+  for (auto [B, y] : {std::pair{&bx_, &x_}, std::pair{&bu_, &u_}}) {
+    for (int j = 0; j < B->m; ++j) {
+      B->t(j) = std::max(0.0, slack(*B, *y, j));
+      B->l(j) = std::max(0.0, B->l(j));
+    }
+  }
+  compute_residuals();
+  return true;
+}
+
 template <int NX, int NU>
 void MpcQpSolver<NX, NU>::start_point(int warm_shift) {
   initialize(warm_shift);
@@ -1965,6 +2091,10 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
   int m = std::max(1, complementarity_count());
   const double tau = options_.fraction_to_boundary;
   double rp_hist[64];
+  // Crossover (MpcQpOptions::polish): the active set of the last iterate,
+  // that of the last failed try, and whether the point under test is one.
+  std::uint64_t signature = 0, failed_signature = 0;
+  bool polishing = false;
   for (int it = 0;; ++it) {
     if (!trial) compute_residuals();  // the trial point comes with its residuals
     const double gap = complementarity_sum();
@@ -1991,9 +2121,24 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
     const bool ok_p = summary_.primal_residual <= options_.tol_primal;
     const bool ok_d = summary_.dual_residual <= options_.tol_dual;
     if (ok_p && ok_d && gap <= gap_bound()) {
-      summary_.unconstrained_optimum = trial && summary_.active_set_rows == 0;
-      check_solved_ = trial;
+      summary_.unconstrained_optimum = trial && !polishing && summary_.active_set_rows == 0;
+      summary_.polished = polishing;
+      check_solved_ = trial && !polishing;
       return finish(SolveStatus::kSolved);
+    }
+#ifdef QUADGNC_OPT_TRACE
+    if (polishing)
+      std::fprintf(stderr, "polished point: rp %.3e rd %.3e gap %.3e (bound %.3e)\n",
+                   summary_.primal_residual, summary_.dual_residual, gap, gap_bound());
+#endif
+    if (polishing) {
+      // The crossover's point failed the test: the iteration goes on from
+      // the kept iterate (same iteration number, its residuals anew).
+      polishing = trial = false;
+      failed_signature = signature;
+      restore_polished();
+      --it;
+      continue;
     }
     if (trial) {
       trial = false;
@@ -2100,7 +2245,27 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
                  summary_.primal_residual, summary_.dual_residual, gap, a_aff, sigma, alpha, ymax);
 #endif
     take_step(alpha);
-    if (alpha < 1e-2) try_restart();
+    if (alpha < 1e-2) {
+      try_restart();
+      continue;
+    }
+    // The crossover is worth its factorisation only near the end, when the
+    // rows that are still weakly active (l ~ t) have been sorted out: within
+    // three decades of the gap test (about two iterations before the end),
+    // after a long step. tracking-thesis-N150: 12 iterations -> 10, 20.7 M
+    // -> 19.6 M instructions; at four decades a try at the iteration before
+    // fails on a few misjudged rows and costs what the success saves.
+    if (!options_.polish || alpha < 0.9 || summary_.polish_tries >= 2 ||
+        complementarity_sum() > 1e3 * gap_bound())
+      continue;
+    signature = active_signature();
+    if (signature == failed_signature) continue;
+    ++summary_.polish_tries;
+    if (polish()) {
+      polishing = trial = true;
+    } else {
+      failed_signature = signature;
+    }
   }
 }
 

@@ -130,7 +130,9 @@ TEST(TrackingFlight, WarmStartedGuidanceFliesTheColdFlight) {
     EXPECT_LT(dp, 1e-4) << "check " << check;
     EXPECT_EQ(warm.summary.fallbacks, 0) << "check " << check;
     EXPECT_EQ(cold.summary.fallbacks, 0) << "check " << check;
-    if (!check) EXPECT_LT(it_warm, it_cold);
+    if (!check) {
+      EXPECT_LT(it_warm, it_cold);
+    }
   }
 }
 

@@ -81,6 +81,15 @@
 // entering row depends on the active ones with no multiplier to limit it
 // (infeasible or degenerate), or with soft rows.
 //
+// Crossover: near the end of the iteration (long steps, complementarity
+// within 1e3 of its test) the rows with multiplier above slack are fixed on
+// their bounds and that equality-constrained QP is solved with one
+// factorisation (augmented Lagrangian, MpcQpOptions::polish). The point
+// ends the solve when the convergence test accepts it (Summary::polished):
+// the last iterations, which only shrink the complementarity products of an
+// active set already found, are skipped, and the active rows sit exactly on
+// their bounds. tracking-thesis-N150: 12 iterations -> 10.
+//
 // Starting points: a cold solve takes one affine Newton step from u = 0 in
 // full (dynamics and terminal rows then hold exactly) and floors each bound
 // row's slack and multiplier at projection_floor (Mehrotra's idea per row),
@@ -107,6 +116,7 @@
 //   const auto& summary = s.solve();
 //   if (summary.status == quadgnc::opt::SolveStatus::kSolved) use(s.input(0));
 #include <Eigen/Dense>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -184,6 +194,18 @@ struct MpcQpOptions {
   // warm-started iteration runs from the kept iterate. false: a warm request
   // always takes the warm-started iteration.
   bool warm_check = true;
+  // Crossover of the interior-point iteration: once its steps are long
+  // (>= 0.9) and its complementarity is within 1e3 of the gap test, the rows
+  // it takes as active (multiplier above slack) are fixed and the
+  // equality-constrained QP with exactly those rows on their bounds is
+  // solved (augmented Lagrangian: one factorisation with a penalty of 1e8
+  // times the Hessian scale on the active components, up to four solves that
+  // move the multipliers). The point is accepted only when the convergence
+  // test passes on it (every idle row feasible, every active multiplier >= 0
+  // to tolerance); otherwise the iteration continues from where it was. At
+  // most two tries per solve, never twice on the same active set, and none
+  // on problems with soft rows.
+  bool polish = true;
   bool newton_initial_point = true;  ///< cold start from one projected Newton step.
   double projection_floor = 5.0;     ///< least slack / multiplier after that projection.
   bool center_projection = true;     ///< then raise t l of every hard row to the median.
@@ -246,6 +268,12 @@ struct MpcQpSummary {
   /// Steps of that phase (rows added plus rows dropped), whether it solved
   /// the problem or handed over to the interior-point iteration.
   int active_set_steps = 0;
+  /// The interior-point iteration ended in the crossover (MpcQpOptions::
+  /// polish): the returned point solves the QP with the reported active rows
+  /// on their bounds.
+  bool polished = false;
+  /// Crossover attempts of this solve (accepted or not).
+  int polish_tries = 0;
   /// A warm start was asked for, but the backoff (MpcQpOptions::
   /// warm_backoff_limit) started cold.
   bool warm_skipped = false;
@@ -383,6 +411,8 @@ class MpcQpSolver {
     Eigen::VectorXd dt, dl, ds, de;   // steps
     Eigen::VectorXd r, rb, a, d;      // residuals rho_a, rho_b; Newton dl = a - sg d dy
     Eigen::VectorXd pt, ps;           // affine products (Mehrotra corrector)
+    Eigen::VectorXd kt, kl;           // slacks and multipliers kept across a crossover try
+    std::vector<unsigned char> act;   // per row: active in the crossover
     void resize(int n);
     void build(int begin, int end);  // compact rows of flat range [begin, end)
     void scatter_multipliers(int begin, int end);
@@ -429,6 +459,14 @@ class MpcQpSolver {
   // dx_, u_ + du_; returns max |t_A| (no correction below 1e-3 tol_primal).
   double active_set_correction();
   void size_active_set();  // the buffers of that phase, for options_.active_set_limit
+  // Crossover (MpcQpOptions::polish): the iterate is kept, then replaced by
+  // the solution of the QP with the rows that have l > t on their bounds,
+  // with its residuals computed (the caller's convergence test decides).
+  // False (iterate restored) when it could not be formed.
+  bool polish();
+  void restore_polished();  // puts the kept iterate back
+  // Hash of the rows with l > t (hard rows only), to tell active sets apart.
+  std::uint64_t active_signature() const;
   void compute_residuals();
   void barrier_terms(bool corrector, double sigma_mu);
   bool factorize(bool boosted);  // boosted: regularisation relative to the diagonal
