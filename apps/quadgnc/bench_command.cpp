@@ -45,21 +45,24 @@ void add_bench_command(CLI::App& app) {
                             {"cold_median_us", r.cold_median_us},
                             {"warm_median_us", r.warm_median_us},
                             {"active_set_rows", r.active_set_rows},
+                            {"polished", r.polished},
+                            {"first_us", r.first_us},
                             {"warm_mean_iterations", r.warm_mean_iterations}});
       }
       std::cout << nlohmann::json{{"problems", problems}}.dump(2) << "\n";
       return;
     }
     std::cout << fmt::format(
-        "{:<26} {:>4} {:>5} {:>5} {:>10} {:>13} {:>4} {:>4} {:>9} {:>9} {:>9} {:>9}\n", "problem",
-        "N", "vars", "cons", "status", "objective", "it", "as", "median_us", "p99_us", "cold_us",
-        "warm_us");
+        "{:<26} {:>4} {:>5} {:>5} {:>10} {:>13} {:>4} {:>4} {:>9} {:>9} {:>9} {:>9} {:>9}\n",
+        "problem", "N", "vars", "cons", "status", "objective", "it", "as", "median_us", "p99_us",
+        "cold_us", "warm_us", "first_us");
     for (const auto& r : results) {
       std::cout << fmt::format(
           "{:<26} {:>4} {:>5} {:>5} {:>10} {:>13.6e} {:>4} {:>4} {:>9.1f} {:>9.1f} {:>9.1f} "
-          "{:>9.1f}\n",
+          "{:>9.1f} {:>9.1f}\n",
           r.name, r.horizon, r.variables, r.constraints, r.status, r.objective, r.iterations,
-          r.active_set_rows, r.median_us, r.p99_us, r.cold_median_us, r.warm_median_us);
+          r.active_set_rows, r.median_us, r.p99_us, r.cold_median_us, r.warm_median_us,
+          r.first_us);
     }
   });
 }

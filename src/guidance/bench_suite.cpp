@@ -60,19 +60,22 @@ std::vector<BenchResult> run_bench_suite(const BenchOptions& options) {
     r.horizon = f.horizon;
     MpcGuidanceSolver s;
     s.setup(f, options.solver);
+    // The first solve after setup finds instructions and data in memory,
+    // not in the caches (tracking-figure8-N10: 236 us against 28 us for the
+    // next ones): it is reported apart (first_us), and median and p99 are
+    // over the cold_repeats solves after it, as a receding-horizon loop
+    // sees them.
+    r.first_us = timed_solve(s, f, false);
+    r.status = opt::ToString(s.summary().status);
+    r.objective = s.objective();
+    r.iterations = s.summary().iterations;
+    r.active_set_rows = s.summary().active_set_rows;
+    r.polished = s.summary().polished;
+    r.variables = s.num_variables();
+    r.constraints = s.num_constraints();
     std::vector<double> cold;
     cold.reserve(options.cold_repeats);
-    for (int i = 0; i < options.cold_repeats; ++i) {
-      cold.push_back(timed_solve(s, f, false));
-      if (i == 0) {
-        r.status = opt::ToString(s.summary().status);
-        r.objective = s.objective();
-        r.iterations = s.summary().iterations;
-        r.active_set_rows = s.summary().active_set_rows;
-        r.variables = s.num_variables();
-        r.constraints = s.num_constraints();
-      }
-    }
+    for (int i = 0; i < options.cold_repeats; ++i) cold.push_back(timed_solve(s, f, false));
     r.median_us = quantile(cold, 0.5);
     r.p99_us = quantile(cold, 0.99);
     int solves = 0, failures = 0;

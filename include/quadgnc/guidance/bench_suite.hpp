@@ -7,6 +7,8 @@
 //   active_set_rows                exactly as on the formulation page
 //   median_us, p99_us              over `cold_repeats` cold solves of the
 //                                  initial problem (load + solve, one core)
+//   first_us                       the first of those solves, with cold
+//                                  caches: not in median_us and p99_us
 //   cold_median_us                 median over the receding-horizon run, every
 //                                  solve cold
 //   warm_median_us                 median over the same run, every solve after
@@ -35,6 +37,8 @@ struct BenchResult {
   double objective = 0.0;
   int iterations = 0;
   int active_set_rows = 0;  ///< rows the first solve's active-set phase fixed (0: none / not used)
+  bool polished = false;    ///< the first solve ended in the crossover (MpcQpOptions::polish)
+  double first_us = 0.0;    ///< first solve after setup (cold caches), not in the statistics
   double median_us = 0.0;
   double p99_us = 0.0;
   double cold_median_us = 0.0;
