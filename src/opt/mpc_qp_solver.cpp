@@ -198,6 +198,28 @@ void nz_col_product(const NzT* nz, int cnt, const MatX& X, MatY& Y) {
     }
   }
 }
+// A = L L' in place: L in the lower triangle (the strict upper one is left
+// as it was and never read). False when a pivot is not positive (or NaN).
+// At the input sizes of a Riccati step (1-4) this is a few dozen
+// operations; Eigen's LLT also forms the matrix's l1 norm and takes its
+// generic path (3 % of a tracking-thesis-N150 solve).
+template <typename Mat>
+bool chol_factor(Mat& A) {
+  const Eigen::Index n = A.rows();
+  for (Eigen::Index j = 0; j < n; ++j) {
+    double d = A(j, j);
+    for (Eigen::Index l = 0; l < j; ++l) d -= A(j, l) * A(j, l);
+    if (!(d > 0.0)) return false;
+    d = std::sqrt(d);
+    A(j, j) = d;
+    for (Eigen::Index i = j + 1; i < n; ++i) {
+      double v = A(i, j);
+      for (Eigen::Index l = 0; l < j; ++l) v -= A(i, l) * A(j, l);
+      A(i, j) = v / d;
+    }
+  }
+  return true;
+}
 // X <- (L L')^{-1} X.
 template <typename MatL, typename MatX>
 void chol_solve(const MatL& L, MatX& X) {
@@ -224,6 +246,13 @@ void add_tprod(MatC& C, const MatX& X, const MatY& Y, MatXt& Xt) {
     Xt = X.transpose();
     add_prod(C, Xt, Y);
   }
+}
+// C -= Y' Y (Y of nu x nx), the lower triangle only: the caller mirrors it.
+template <typename MatC, typename MatY, typename MatYt>
+void sub_tprod_self(MatC& C, const MatY& Y, MatYt& Yt) {
+  Yt = Y.transpose();
+  for (Eigen::Index j = 0; j < C.cols(); ++j)
+    for (Eigen::Index l = 0; l < Yt.cols(); ++l) C.col(j) -= Yt.col(l) * Y(l, j);
 }
 }  // namespace
 
@@ -351,9 +380,7 @@ void MpcQpSolver<NX, NU>::setup(const MpcQpDims& dims, const MpcQpOptions& optio
   Wk_.assign(N + 1, MatXX::Zero(nx_, nx_));
   // Built in place from a matrix (never copied from a default-constructed
   // LLT, whose status field Eigen leaves uninitialised).
-  Re_llt_.clear();
-  Re_llt_.reserve(static_cast<std::size_t>(N));
-  for (int k = 0; k < N; ++k) Re_llt_.emplace_back(MatUU::Identity(nu_, nu_));
+  Re_L_.assign(static_cast<std::size_t>(N), MatUU::Identity(nu_, nu_));
   pvec_.setZero(n_states);
   kvec_.setZero(n_inputs);
   gx_.setZero(n_states);
@@ -1018,7 +1045,6 @@ void MpcQpSolver<NX, NU>::barrier_terms(bool corrector, double sigma_mu) {
 template <int NX, int NU>
 bool MpcQpSolver<NX, NU>::factorize(bool boosted) {
   work_ += kFactorizeWork;
-  constexpr bool kSmallNu = NU != Eigen::Dynamic && NU <= 4;
   P_[n_] = Q_[n_];
   P_[n_].diagonal() += seg_x(bx_.D, n_);
   fold_ = 0;
@@ -1052,15 +1078,14 @@ bool MpcQpSolver<NX, NU>::factorize(bool boosted) {
                                   ? std::max(options_.regularization,
                                              1e-12 * (1.0 + Re_.diagonal().cwiseAbs().maxCoeff()))
                                   : options_.regularization;
-    Re_llt_[k].compute(Re_);
-    if (Re_llt_[k].info() != Eigen::Success) return false;
+    MatUU& L = Re_L_[k];
+    L = Re_;
+    if (!chol_factor(L)) return false;
+    // Y = L^{-1} Ge gives both the gain K = -Re^{-1} Ge = -L^{-T} Y and the
+    // cost-to-go term Ge' K = -Y' Y (below).
+    chol_forward(L, Ge_);
     K_[k] = -Ge_;
-    if constexpr (kSmallNu) {
-      // Small fixed NU: Cholesky solves by row operations (chol_solve).
-      chol_solve(Re_llt_[k].matrixLLT(), K_[k]);
-    } else {
-      Re_llt_[k].solveInPlace(K_[k]);
-    }
+    chol_backward(L, K_[k]);
     if (nt_ > 0 && fold_ == 0) {
       // M_k = -Re^{-1} B'W_{k+1};  G += (B'W)' Re^{-1} (B'W);  W_k = A'W + K'(B'W).
       // Stored transposed (Wt_k = W_k'), so that Wt_k = Wt_{k+1} A + (Wt_{k+1} B) K
@@ -1073,11 +1098,7 @@ bool MpcQpSolver<NX, NU>::factorize(bool boosted) {
       }
       BW_ = WtB_.transpose();
       RBW_ = BW_;
-      if constexpr (kSmallNu) {
-        chol_solve(Re_llt_[k].matrixLLT(), RBW_);
-      } else {
-        Re_llt_[k].solveInPlace(RBW_);
-      }
+      chol_solve(L, RBW_);
       Mk_[k] = -RBW_;
       add_tprod(G_, BW_, RBW_, XtU_);
       if (k >= 1) {
@@ -1102,7 +1123,7 @@ bool MpcQpSolver<NX, NU>::factorize(bool boosted) {
         AtP_.noalias() = A_[k].transpose().lazyProduct(P);
         Pk.noalias() += AtP_.lazyProduct(A_[k]);
       }
-      add_tprod(Pk, Ge_, K_[k], XtU_);
+      sub_tprod_self(Pk, Ge_, XtU_);
       Pk.diagonal() += seg_x(bx_.D, k);
       // Rounding leaves A'PA + Ge'K a few ulps from symmetric; the lower
       // triangle (the one every Cholesky factor reads) is mirrored up, at a
@@ -1184,7 +1205,6 @@ void MpcQpSolver<NX, NU>::forward_pass(int begin, int end, bool with_nu) {
 template <int NX, int NU>
 void MpcQpSolver<NX, NU>::solve_newton(const NewtonSolve& mode) {
   work_ += 1.0;
-  constexpr bool kSmallNu = NU != Eigen::Dynamic && NU <= 4;
   // One backward pass with the current terminal multiplier nu0:
   // p_N = g_N + C' (nu0 - rho_t rterm) (rho_t: the terminal penalty),
   // p_k = g_x + A' (P c + p) + K' g_u. The new multiplier nu = nu0 + dnu
@@ -1217,11 +1237,7 @@ void MpcQpSolver<NX, NU>::solve_newton(const NewtonSolve& mode) {
     b_tmul_add(k, tx_, tu_);
     auto kk = seg_u(kvec_, k);
     kk = -tu_;
-    if constexpr (kSmallNu) {
-      chol_solve(Re_llt_[k].matrixLLT(), kk);
-    } else {
-      Re_llt_[k].solveInPlace(kk);
-    }
+    chol_solve(Re_L_[k], kk);
     if (k >= 1) {
       auto p = seg_x(pvec_, k);
       p = seg_x(gx_, k);

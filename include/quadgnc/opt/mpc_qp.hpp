@@ -576,7 +576,7 @@ class MpcQpSolver {
   StateVec nup_, dnu_;
   std::vector<MatXX> P_;
   std::vector<MatUX> K_;
-  std::vector<Eigen::LLT<MatUU>> Re_llt_;
+  std::vector<MatUU> Re_L_;      // Cholesky factors of Re_k (lower triangles)
   Eigen::VectorXd pvec_, kvec_;  // linear Riccati terms (flat)
   Eigen::VectorXd gx_, gu_;      // Newton gradient (flat)
   Eigen::VectorXd hx_, hu_;      // cost gradient H z + q_lin (flat, compute_residuals)
