@@ -1625,9 +1625,7 @@ void MpcQpSolver<NX, NU>::row_response(int r, Eigen::Ref<Eigen::VectorXd> v) {
   // rows met.
   // gx_, gu_ are 0 but for this row's entry (set and cleared here).
   const int ex = (n_ + 1) * nx_;
-  const bool is_x = r < bx_.nh;
-  const Boxes& B = is_x ? bx_ : bu_;
-  const int j = is_x ? r : r - bx_.nh;
+  const auto [B, j, is_x] = hard_row(r);
   const int i = B.idx[j];
   Eigen::VectorXd& g = is_x ? gx_ : gu_;
   g(i) = 1.0;
@@ -1663,25 +1661,23 @@ bool MpcQpSolver<NX, NU>::active_set_phase() {
   const int limit = std::min(options_.active_set_limit, as_cap_);
   if (limit == 0 || bx_.m != bx_.nh || bu_.m != bu_.nh) return false;
   const int ex = (n_ + 1) * nx_, eu = n_ * nu_;
-  const int nrx = bx_.nh, nr = bx_.nh + bu_.nh;
+  const int nr = bx_.nh + bu_.nh;
   // The point and the responses are kept on the components that carry rows
   // only (the stacked (x, u) index of each in as_cidx_; the rows of one
   // component are adjacent in the compact lists): tbvp-thesis-N150 has rows
   // on 7 of its 12 components per stage.
   int nc = 0;
   for (int r = 0; r < nr; ++r) {
-    const bool is_x = r < nrx;
-    const Boxes& B = is_x ? bx_ : bu_;
-    const int j = is_x ? r : r - nrx;
-    const int c = B.idx[j] + (is_x ? 0 : ex);
+    const HardRow h = hard_row(r);
+    const int c = h.B.idx[h.j] + (h.is_x ? 0 : ex);
     if (nc == 0 || as_cidx_[nc - 1] != c) {
       as_cidx_[nc] = c;
-      as_z_(nc) = is_x ? x_(c) + dx_(c) : u_(c - ex) + du_(c - ex);
+      as_z_(nc) = value_after_step(h);
       ++nc;
     }
     as_comp_[r] = nc - 1;
-    as_sg_(r) = B.sg(j);
-    as_b_(r) = B.b(j);
+    as_sg_(r) = h.B.sg(h.j);
+    as_b_(r) = h.B.b(h.j);
   }
   as_nc_ = nc;
   auto z = as_z_.head(nc);
@@ -1799,9 +1795,7 @@ bool MpcQpSolver<NX, NU>::active_set_phase() {
   // Multipliers that overflowed would pass the residual tests unseen.
   if (!as_lam_.head(m).allFinite()) return false;
   for (int a = 0; a < m; ++a) {
-    const int r = as_row_[a];
-    Boxes& B = r < nrx ? bx_ : bu_;
-    const int j = r < nrx ? r : r - nrx;
+    auto [B, j, is_x] = hard_row(as_row_[a]);
     B.l(j) = as_lam_(a);
     B.g(B.idx[j]) += B.sg(j) * as_lam_(a);
   }
@@ -1813,15 +1807,11 @@ bool MpcQpSolver<NX, NU>::active_set_phase() {
 template <int NX, int NU>
 double MpcQpSolver<NX, NU>::active_set_correction() {
   // Slacks of the active rows at x_ + dx_, u_ + du_ (0 in exact arithmetic).
-  const int m = as_m_, nrx = bx_.nh;
+  const int m = as_m_;
   double err = 0.0;
   for (int a = 0; a < m; ++a) {
-    const int r = as_row_[a];
-    const bool is_x = r < nrx;
-    const Boxes& B = is_x ? bx_ : bu_;
-    const int j = is_x ? r : r - nrx, i = B.idx[j];
-    const double y = is_x ? x_(i) + dx_(i) : u_(i) + du_(i);
-    as_y_(a) = -B.sg(j) * (y - B.b(j));
+    const HardRow h = hard_row(as_row_[a]);
+    as_y_(a) = -h.B.sg(h.j) * (value_after_step(h) - h.B.b(h.j));
     err = std::max(err, std::abs(as_y_(a)));
   }
   if (err <= 1e-3 * options_.tol_primal) return err;
@@ -1830,9 +1820,7 @@ double MpcQpSolver<NX, NU>::active_set_correction() {
   lower_tsolve(as_l_, m, as_y_);
   if (!as_y_.head(m).allFinite()) return err;
   for (int a = 0; a < m; ++a) {
-    const int r = as_row_[a];
-    Boxes& B = r < nrx ? bx_ : bu_;
-    const int j = r < nrx ? r : r - nrx;
+    auto [B, j, is_x] = hard_row(as_row_[a]);
     B.l(j) += as_y_(a);
     B.g(B.idx[j]) += B.sg(j) * as_y_(a);
   }

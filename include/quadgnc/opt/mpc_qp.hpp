@@ -459,6 +459,22 @@ class MpcQpSolver {
   // dx_, u_ + du_; returns max |t_A| (no correction below 1e-3 tol_primal).
   double active_set_correction();
   void size_active_set();  // the buffers of that phase, for options_.active_set_limit
+  // Hard row r in the phase's numbering (the state rows, then the input
+  // rows): its list, its index there, and whether it bounds a state.
+  struct HardRow {
+    Boxes& B;
+    int j;
+    bool is_x;
+  };
+  HardRow hard_row(int r) {
+    const bool is_x = r < bx_.nh;
+    return {is_x ? bx_ : bu_, is_x ? r : r - bx_.nh, is_x};
+  }
+  // The row's component at the point x_ + dx_, u_ + du_.
+  [[nodiscard]] double value_after_step(const HardRow& h) const {
+    const int i = h.B.idx[h.j];
+    return h.is_x ? x_(i) + dx_(i) : u_(i) + du_(i);
+  }
   // Crossover (MpcQpOptions::polish): the iterate is kept, then replaced by
   // the solution of the QP with the rows that have l > t on their bounds,
   // with its residuals computed (the caller's convergence test decides).
