@@ -2094,7 +2094,7 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
   // Rows in the iteration (the presolve may leave some out after a trial).
   int m = std::max(1, complementarity_count());
   const double tau = options_.fraction_to_boundary;
-  double rp_hist[64];
+  double rp_hist[64], rd_hist[64];
   // Crossover (MpcQpOptions::polish): the active set of the last iterate,
   // that of the last failed try, and whether the point under test is one.
   std::uint64_t signature = 0, failed_signature = 0;
@@ -2190,6 +2190,18 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
     if (bx_.m > 0) ymax = std::max(ymax, bx_.l.head(bx_.m).template lpNorm<Eigen::Infinity>());
     if (bu_.m > 0) ymax = std::max(ymax, bu_.l.head(bu_.m).template lpNorm<Eigen::Infinity>());
     rp_hist[it % 64] = summary_.primal_residual;
+    rd_hist[it % 64] = summary_.dual_residual;
+    // The rounding floor: complementarity six decades below its test while
+    // the failing residual no longer moves (a 4-stage TBVP at tolerances
+    // 1e-12: its dual residual stayed at 1.4e-12 while 139 iterations drove
+    // the gap to 1e-300 and then to NaN). Nothing is left to gain.
+    if (it >= 8 && gap <= 1e-6 * gap_bound()) {
+      const int past = (it - 5) % 64;
+      const bool moving = (!ok_p && summary_.primal_residual < 0.5 * rp_hist[past]) ||
+                          (!ok_d && summary_.dual_residual < 0.5 * rd_hist[past]);
+      if (!moving)
+        return finish(near() ? SolveStatus::kSolvedInaccurate : SolveStatus::kNumericalFailure);
+    }
     if (!ok_p) {
       const bool diverging = ymax > options_.divergence_threshold * lin_scale_;
       const bool stalled = it >= 20 && summary_.primal_residual > 0.5 * rp_hist[(it - 10) % 64] &&
@@ -2206,6 +2218,8 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
 
     // Predictor (affine scaling) step.
     const double mu = gap / m;
+    if (!(mu > 0.0))  // underflowed: no centring target is left
+      return finish(near() ? SolveStatus::kSolvedInaccurate : SolveStatus::kNumericalFailure);
     barrier_terms(false, 0.0);
     if (!factorize_robust()) {
       if (try_restart()) continue;
@@ -2259,9 +2273,11 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
     // after a long step. tracking-thesis-N150: 12 iterations -> 10, 20.7 M
     // -> 19.6 M instructions; at four decades a try at the iteration before
     // fails on a few misjudged rows and costs what the success saves.
-    if (!options_.polish || alpha < 0.9 || summary_.polish_tries >= 2 ||
-        complementarity_sum() > 1e3 * gap_bound())
-      continue;
+    // Nor when the step has already met the gap test (the warm solves of a
+    // shrinking TBVP, one iteration each: +26 % instructions over the run).
+    if (!options_.polish || alpha < 0.9 || summary_.polish_tries >= 2) continue;
+    const double gap_next = complementarity_sum();
+    if (gap_next <= gap_bound() || gap_next > 1e3 * gap_bound()) continue;
     signature = active_signature();
     if (signature == failed_signature) continue;
     ++summary_.polish_tries;

@@ -230,16 +230,18 @@ TEST_P(StandardRun, ObjectiveWithinOneMillionthOfTheOptimumAlongTheRun) {
     // inputs per axis) are feasible only to the arrival accuracy of the plan
     // that led there (tbvp-tilt-N150: its first plan, from the unconstrained
     // check, arrives to 1.2e-12, inside tol_primal 1e-9); a reference at
-    // 1e-12 tolerances cannot certify them, so they are left out. At N = 3
-    // (as many inputs as terminal rows) the feasible set is one point, with
-    // nothing to optimise; when the plan that led there came from the
-    // active-set phase, that point lies exactly on the rate bounds that were
-    // active in it, without an interior for the reference's iteration
-    // (tbvp-thesis-N150, step 147: numerical failure at 1e-12). Left out too.
-    const bool overdetermined = f.terminal && f.horizon <= 3;
+    // 1e-12 tolerances cannot certify them, so they are left out. At N = 3-4
+    // the feasible set is (nearly) one point on the rate bounds that were
+    // active in the plan that led there: the reference's dual residual stops
+    // at its rounding floor (1.4e-12 > 1e-12) and it reports
+    // solved_inaccurate, residuals within 1e3 of its tolerances, still 1e3
+    // below the solver's defaults: a usable reference.
+    const bool overdetermined = f.terminal && f.horizon < 3;
     if (!overdetermined) {
-      ASSERT_EQ(ref.solve(f).status, SolveStatus::kSolved) << "step " << i;
-      ASSERT_EQ(cold.solve(f).status, SolveStatus::kSolved) << "step " << i;
+      ASSERT_TRUE(ref.solve(f).IsSolutionUsable())
+          << "step " << i << ": " << ref.summary().BriefReport();
+      ASSERT_EQ(cold.solve(f).status, SolveStatus::kSolved)
+          << "step " << i << ": " << cold.summary().BriefReport();
       const double J = ref.objective();
       const double bound = 1e-6 * std::abs(J) + 1e-11;
       EXPECT_LE(std::abs(cold.objective() - J), bound) << "cold, step " << i;
