@@ -135,6 +135,7 @@ void read_guidance(TableReader t, flight::GuidanceSettings& g) {
       t.boolean("solver_unconstrained_check", m.solver_unconstrained_check);
   m.solver_active_set_limit =
       static_cast<int>(t.integer("solver_active_set_limit", m.solver_active_set_limit, 0, 1000));
+  m.solver_polish = t.boolean("solver_polish", m.solver_polish);
 
   auto poly = t.table("polynomial");
   g.polynomial.t_min_s = poly.number("t_min_s", g.polynomial.t_min_s, NumberCheck::kPositive);

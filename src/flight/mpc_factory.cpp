@@ -66,6 +66,7 @@ guidance::MpcGuidanceConfig mpc_guidance_config(const FlightConfig& c) {
   g.solver.time_limit_us = m.solver_time_limit_us;
   g.solver.unconstrained_check = m.solver_unconstrained_check;
   g.solver.active_set_limit = m.solver_active_set_limit;
+  g.solver.polish = m.solver_polish;
   g.horizon_growth = m.horizon_growth;
   g.max_horizon = m.max_horizon.value_or(kDefaultMaxHorizon);
   g.warm_start = m.warm_start;

@@ -54,6 +54,15 @@ TEST(Scenario, GuidanceUnconstrainedCheckKey) {
   EXPECT_NE(msg.find("guidance.solver_unconstrained_check"), std::string::npos) << msg;
 }
 
+TEST(Scenario, GuidanceSolverPolishKey) {
+  EXPECT_TRUE(parse_scenario(kValid, "test.toml").guidance.mpc.solver_polish);
+  const flight::FlightConfig c =
+      parse_scenario(std::string(kValid) + "solver_polish = false\n", "test.toml");
+  EXPECT_FALSE(c.guidance.mpc.solver_polish);
+  const std::string msg = error_of(std::string(kValid) + "solver_polish = 0\n");
+  EXPECT_NE(msg.find("guidance.solver_polish"), std::string::npos) << msg;
+}
+
 TEST(Scenario, MissingTargetIsNamed) {
   const std::string msg = error_of("[guidance]\nmethod = 'polynomial'\n");
   EXPECT_NE(msg.find("target.position_m"), std::string::npos) << msg;

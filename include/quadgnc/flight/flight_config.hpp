@@ -66,6 +66,9 @@ struct MpcSettings {
   /// hands over to the interior-point iteration; 0 = off
   /// (opt::MpcQpOptions::active_set_limit).
   int solver_active_set_limit = 48;
+  /// Crossover at the end of the interior-point iteration: the active rows
+  /// fixed and the equality-constrained QP solved (opt::MpcQpOptions::polish).
+  bool solver_polish = true;
 };
 
 struct ReferenceSettings {
