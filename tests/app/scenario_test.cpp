@@ -36,31 +36,29 @@ TEST(Scenario, ValidScenarioParsesWithDefaults) {
   EXPECT_DOUBLE_EQ(c.guidance.bounds.accel_min_mps2.z(), -9.81);
 }
 
-TEST(Scenario, GuidanceWarmStartKey) {
-  EXPECT_TRUE(parse_scenario(kValid, "test.toml").guidance.mpc.warm_start);
+// A boolean key of [guidance] (kValid ends in that table): default true,
+// `false` parsed, a value of another type rejected with the key's name.
+void expect_guidance_switch(const std::string& key, bool flight::MpcSettings::*member,
+                            const std::string& bad_value) {
+  EXPECT_TRUE(parse_scenario(kValid, "test.toml").guidance.mpc.*member) << key;
   const flight::FlightConfig c =
-      parse_scenario(std::string(kValid) + "warm_start = false\n", "test.toml");
-  EXPECT_FALSE(c.guidance.mpc.warm_start);
-  const std::string msg = error_of(std::string(kValid) + "warm_start = 1\n");
-  EXPECT_NE(msg.find("guidance.warm_start"), std::string::npos) << msg;
+      parse_scenario(std::string(kValid) + key + " = false\n", "test.toml");
+  EXPECT_FALSE(c.guidance.mpc.*member) << key;
+  const std::string msg = error_of(std::string(kValid) + key + " = " + bad_value + "\n");
+  EXPECT_NE(msg.find("guidance." + key), std::string::npos) << msg;
+}
+
+TEST(Scenario, GuidanceWarmStartKey) {
+  expect_guidance_switch("warm_start", &flight::MpcSettings::warm_start, "1");
 }
 
 TEST(Scenario, GuidanceUnconstrainedCheckKey) {
-  EXPECT_TRUE(parse_scenario(kValid, "test.toml").guidance.mpc.solver_unconstrained_check);
-  const flight::FlightConfig c =
-      parse_scenario(std::string(kValid) + "solver_unconstrained_check = false\n", "test.toml");
-  EXPECT_FALSE(c.guidance.mpc.solver_unconstrained_check);
-  const std::string msg = error_of(std::string(kValid) + "solver_unconstrained_check = 'no'\n");
-  EXPECT_NE(msg.find("guidance.solver_unconstrained_check"), std::string::npos) << msg;
+  expect_guidance_switch("solver_unconstrained_check",
+                         &flight::MpcSettings::solver_unconstrained_check, "'no'");
 }
 
 TEST(Scenario, GuidanceSolverPolishKey) {
-  EXPECT_TRUE(parse_scenario(kValid, "test.toml").guidance.mpc.solver_polish);
-  const flight::FlightConfig c =
-      parse_scenario(std::string(kValid) + "solver_polish = false\n", "test.toml");
-  EXPECT_FALSE(c.guidance.mpc.solver_polish);
-  const std::string msg = error_of(std::string(kValid) + "solver_polish = 0\n");
-  EXPECT_NE(msg.find("guidance.solver_polish"), std::string::npos) << msg;
+  expect_guidance_switch("solver_polish", &flight::MpcSettings::solver_polish, "0");
 }
 
 TEST(Scenario, MissingTargetIsNamed) {
