@@ -61,8 +61,7 @@ void add_bench_command(CLI::App& app) {
           "{:<26} {:>4} {:>5} {:>5} {:>10} {:>13.6e} {:>4} {:>4} {:>9.1f} {:>9.1f} {:>9.1f} "
           "{:>9.1f} {:>9.1f}\n",
           r.name, r.horizon, r.variables, r.constraints, r.status, r.objective, r.iterations,
-          r.active_set_rows, r.median_us, r.p99_us, r.cold_median_us, r.warm_median_us,
-          r.first_us);
+          r.active_set_rows, r.median_us, r.p99_us, r.cold_median_us, r.warm_median_us, r.first_us);
     }
   });
 }

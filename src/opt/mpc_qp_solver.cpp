@@ -247,12 +247,11 @@ void add_tprod(MatC& C, const MatX& X, const MatY& Y, MatXt& Xt) {
     add_prod(C, Xt, Y);
   }
 }
-// C -= Y' Y (Y of nu x nx), the lower triangle only: the caller mirrors it.
+// C -= Y' Y (Y of nu x nx): add_prod with Yt = -Y'.
 template <typename MatC, typename MatY, typename MatYt>
 void sub_tprod_self(MatC& C, const MatY& Y, MatYt& Yt) {
-  Yt = Y.transpose();
-  for (Eigen::Index j = 0; j < C.cols(); ++j)
-    for (Eigen::Index l = 0; l < Yt.cols(); ++l) C.col(j) -= Yt.col(l) * Y(l, j);
+  Yt = -Y.transpose();
+  add_prod(C, Yt, Y);
 }
 }  // namespace
 
@@ -378,8 +377,6 @@ void MpcQpSolver<NX, NU>::setup(const MpcQpDims& dims, const MpcQpOptions& optio
   K_.assign(N, MatUX::Zero(nu_, nx_));
   Mk_.assign(N, MatUX::Zero(nu_, nx_));
   Wk_.assign(N + 1, MatXX::Zero(nx_, nx_));
-  // Built in place from a matrix (never copied from a default-constructed
-  // LLT, whose status field Eigen leaves uninitialised).
   Re_L_.assign(static_cast<std::size_t>(N), MatUU::Identity(nu_, nu_));
   pvec_.setZero(n_states);
   kvec_.setZero(n_inputs);
@@ -891,7 +888,7 @@ void MpcQpSolver<NX, NU>::initialize(int warm_shift) {
   auto init_rows = [&](Boxes& B, const Eigen::VectorXd& y) {
     for (int j = 0; j < B.m; ++j) {
       const double tmin = slack_floor(floor, B.wd(j));
-      const double slack = B.sg(j) * (y(B.idx[j]) - B.b(j));
+      const double slack = B.slack(y, j);
       if (j >= B.nh) {
         const double w = B.cw(j);
         B.s(j) = tmin + std::max(0.0, -slack);
@@ -1049,7 +1046,7 @@ bool MpcQpSolver<NX, NU>::factorize(bool boosted) {
   P_[n_].diagonal() += seg_x(bx_.D, n_);
   fold_ = 0;
   if (nt_ > 0) {
-    P_[n_].noalias() += term_penalty_ * C_.transpose().lazyProduct(C_);
+    P_[n_].noalias() += hessian_scale_ * C_.transpose().lazyProduct(C_);
     Wk_[n_] = C_;  // transposed storage: Wt_N = W_N' = C
     G_.setZero();
   }
@@ -1222,7 +1219,7 @@ void MpcQpSolver<NX, NU>::solve_newton(const NewtonSolve& mode) {
   } else {
     seg_x(pvec_, n_) = seg_x(gx_, n_);
     if (nt_ > 0) {
-      nu_rhs_ = tnu_ - term_penalty_ * rterm_;
+      nu_rhs_ = tnu_ - hessian_scale_ * rterm_;
       seg_x(pvec_, n_).noalias() += C_.transpose().lazyProduct(nu_rhs_);
     }
   }
@@ -1564,7 +1561,7 @@ bool MpcQpSolver<NX, NU>::unconstrained_optimum() {
   // rounding: the rows' residuals and complementarity are 0 to rounding.
   auto rows = [](Boxes& B, const Eigen::VectorXd& y) {
     for (int j = 0; j < B.m; ++j) {
-      B.t(j) = std::max(0.0, B.sg(j) * (y(B.idx[j]) - B.b(j)));
+      B.t(j) = std::max(0.0, B.slack(y, j));
       B.s(j) = 0.0;
       B.e(j) = j >= B.nh ? B.cw(j) : 0.0;
     }
@@ -1845,12 +1842,27 @@ std::uint64_t MpcQpSolver<NX, NU>::active_signature() const {
 }
 
 template <int NX, int NU>
-void MpcQpSolver<NX, NU>::restore_polished() {
+void MpcQpSolver<NX, NU>::keep_iterate(bool rows) {
+  const int ex = (n_ + 1) * nx_, eu = n_ * nu_;
+  keep_x_.head(ex) = x_.head(ex);
+  keep_u_.head(eu) = u_.head(eu);
+  keep_pi_.head(ex) = pi_.head(ex);
+  keep_nu_ = tnu_;
+  if (!rows) return;
+  for (Boxes* B : {&bx_, &bu_}) {
+    B->kt.head(B->m) = B->t.head(B->m);
+    B->kl.head(B->m) = B->l.head(B->m);
+  }
+}
+
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::restore_iterate(bool rows) {
   const int ex = (n_ + 1) * nx_, eu = n_ * nu_;
   x_.head(ex) = keep_x_.head(ex);
   u_.head(eu) = keep_u_.head(eu);
   pi_.head(ex) = keep_pi_.head(ex);
   tnu_ = keep_nu_;
+  if (!rows) return;
   for (Boxes* B : {&bx_, &bu_}) {
     B->t.head(B->m) = B->kt.head(B->m);
     B->l.head(B->m) = B->kl.head(B->m);
@@ -1873,21 +1885,11 @@ bool MpcQpSolver<NX, NU>::polish() {
   // the Hessian scale meets tol_primal in one or two solves.
   if (bx_.nh != bx_.m || bu_.nh != bu_.m) return false;  // soft rows: not handled
   const int ex = (n_ + 1) * nx_, eu = n_ * nu_;
-  keep_x_.head(ex) = x_.head(ex);
-  keep_u_.head(eu) = u_.head(eu);
-  keep_pi_.head(ex) = pi_.head(ex);
-  keep_nu_ = tnu_;
-  double scale = 1.0;
-  for (int k = 0; k <= n_; ++k) {
-    scale = std::max(scale, Q_[k].diagonal().cwiseAbs().maxCoeff());
-    if (k < n_) scale = std::max(scale, R_[k].diagonal().cwiseAbs().maxCoeff());
-  }
-  const double rho = 1e8 * scale;
+  keep_iterate(true);
+  const double rho = 1e8 * hessian_scale_;
   bx_.D.head(ex).setZero();
   bu_.D.head(eu).setZero();
   for (Boxes* B : {&bx_, &bu_}) {
-    B->kt.head(B->m) = B->t.head(B->m);
-    B->kl.head(B->m) = B->l.head(B->m);
     for (int j = 0; j < B->m; ++j) {
       const bool on = B->l(j) > B->t(j);
       B->act[j] = on ? 1 : 0;
@@ -1899,19 +1901,16 @@ bool MpcQpSolver<NX, NU>::polish() {
     }
   }
   if (!factorize_robust()) {
-    restore_polished();
+    restore_iterate(true);
     return false;
   }
-  auto slack = [](const Boxes& B, const Eigen::VectorXd& y, int j) {
-    return B.sg(j) * (y(B.idx[j]) - B.b(j));
-  };
   constexpr int kSolves = 4;
   double cprev = kInf;
   for (int pass = 0; pass < kSolves; ++pass) {
     compute_residuals();  // H z + q, defects; B.g = sum of sg l
     for (auto [B, y] : {std::pair{&bx_, &x_}, std::pair{&bu_, &u_}})
       for (int j = 0; j < B->m; ++j)
-        if (B->act[j] != 0) B->g(B->idx[j]) -= B->sg(j) * rho * slack(*B, *y, j);
+        if (B->act[j] != 0) B->g(B->idx[j]) -= B->sg(j) * rho * B->slack(*y, j);
     gx_.segment(nx_, ex - nx_) = hx_.segment(nx_, ex - nx_) - bx_.g.segment(nx_, ex - nx_);
     gu_.head(eu) = hu_.head(eu) - bu_.g.head(eu);
     solve_newton({});
@@ -1920,7 +1919,7 @@ bool MpcQpSolver<NX, NU>::polish() {
     for (auto [B, y] : {std::pair{&bx_, &x_}, std::pair{&bu_, &u_}}) {
       for (int j = 0; j < B->m; ++j) {
         if (B->act[j] == 0) continue;
-        const double c = slack(*B, *y, j);
+        const double c = B->slack(*y, j);
         B->l(j) -= rho * c;
         cmax = std::max(cmax, std::abs(c));
       }
@@ -1931,7 +1930,7 @@ bool MpcQpSolver<NX, NU>::polish() {
     if (!(cmax <= (pass == 0 ? 1e3 * options_.tol_primal : 0.1 * cprev))) {
       // Not converging: the rows taken as active contradict each other, or
       // the penalty is too weak along them.
-      restore_polished();
+      restore_iterate(true);
       return false;
     }
     if (cmax <= 1e-3 * options_.tol_primal) break;
@@ -1942,7 +1941,7 @@ bool MpcQpSolver<NX, NU>::polish() {
   // negative one, clamped, fails stationarity).
   for (auto [B, y] : {std::pair{&bx_, &x_}, std::pair{&bu_, &u_}}) {
     for (int j = 0; j < B->m; ++j) {
-      B->t(j) = std::max(0.0, slack(*B, *y, j));
+      B->t(j) = std::max(0.0, B->slack(*y, j));
       B->l(j) = std::max(0.0, B->l(j));
     }
   }
@@ -2025,12 +2024,11 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
   // Riccati recursion curvature along the terminal rows (a singular input
   // cost otherwise leaves Re ~ regularisation and G near singular).
   // rho_t is the Hessian scale (largest diagonal of Q_k, R_k), at least 1.
-  term_penalty_ = 1.0;
-  if (nt_ > 0) {
-    for (int k = 0; k <= n_; ++k) {
-      term_penalty_ = std::max(term_penalty_, Q_[k].diagonal().cwiseAbs().maxCoeff());
-      if (k < n_) term_penalty_ = std::max(term_penalty_, R_[k].diagonal().cwiseAbs().maxCoeff());
-    }
+  // (The crossover's penalty is a multiple of the same scale.)
+  hessian_scale_ = 1.0;
+  for (int k = 0; k <= n_; ++k) {
+    hessian_scale_ = std::max(hessian_scale_, Q_[k].diagonal().cwiseAbs().maxCoeff());
+    if (k < n_) hessian_scale_ = std::max(hessian_scale_, R_[k].diagonal().cwiseAbs().maxCoeff());
   }
   // A cold solve first tries the equality-constrained optimum (all rows in:
   // a point that meets every bound needs no presolve); when the convergence
@@ -2055,21 +2053,11 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
   // The check overwrites the iterate: on a warm request it is kept aside
   // (four copies) and put back if the check fails, so that the warm start
   // still runs.
-  const int ex = (n_ + 1) * nx_, eu = n_ * nu_;
   const bool keep = check && !cold;
-  if (keep) {
-    keep_x_.head(ex) = x_.head(ex);
-    keep_u_.head(eu) = u_.head(eu);
-    keep_pi_.head(ex) = pi_.head(ex);
-    keep_nu_ = tnu_;
-  }
+  if (keep) keep_iterate(false);
   auto abandon_check = [&] {
     summary_.active_set_rows = 0;
-    if (!keep) return;
-    x_.head(ex) = keep_x_.head(ex);
-    u_.head(eu) = keep_u_.head(eu);
-    pi_.head(ex) = keep_pi_.head(ex);
-    tnu_ = keep_nu_;
+    if (keep) restore_iterate(false);
   };
   if (check) {
     trial = unconstrained_optimum();
@@ -2130,17 +2118,16 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
       check_solved_ = trial && !polishing;
       return finish(SolveStatus::kSolved);
     }
+    if (polishing) {
 #ifdef QUADGNC_OPT_TRACE
-    if (polishing)
       std::fprintf(stderr, "polished point: rp %.3e rd %.3e gap %.3e (bound %.3e)\n",
                    summary_.primal_residual, summary_.dual_residual, gap, gap_bound());
 #endif
-    if (polishing) {
       // The crossover's point failed the test: the iteration goes on from
       // the kept iterate (same iteration number, its residuals anew).
       polishing = trial = false;
       failed_signature = signature;
-      restore_polished();
+      restore_iterate(true);
       --it;
       continue;
     }

@@ -416,6 +416,10 @@ class MpcQpSolver {
     void resize(int n);
     void build(int begin, int end);  // compact rows of flat range [begin, end)
     void scatter_multipliers(int begin, int end);
+    // sg (y_i - b) of row j at the flat point y (>= 0: the row is met).
+    [[nodiscard]] double slack(const Eigen::VectorXd& y, int j) const {
+      return sg(j) * (y(idx[j]) - b(j));
+    }
   };
 
   void check_stage(int k, int last, const char* field) const;
@@ -480,7 +484,11 @@ class MpcQpSolver {
   // with its residuals computed (the caller's convergence test decides).
   // False (iterate restored) when it could not be formed.
   bool polish();
-  void restore_polished();  // puts the kept iterate back
+  // The iterate (x, u, costates, terminal multiplier; with rows, the hard
+  // rows' slacks and multipliers too) kept aside and put back: a warm
+  // request's check and a crossover try overwrite it.
+  void keep_iterate(bool rows);
+  void restore_iterate(bool rows);
   // Hash of the rows with l > t (hard rows only), to tell active sets apart.
   std::uint64_t active_signature() const;
   void compute_residuals();
@@ -636,7 +644,7 @@ class MpcQpSolver {
   StateVec keep_nu_;
   double lin_scale_ = 1.0;
   double objective_constant_ = 0.0;
-  double term_penalty_ = 0.0;
+  double hessian_scale_ = 1.0;  // largest diagonal of Q_k, R_k, at least 1 (per solve)
 };
 
 extern template class MpcQpSolver<3, 1>;
