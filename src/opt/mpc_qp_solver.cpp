@@ -1826,12 +1826,12 @@ double MpcQpSolver<NX, NU>::active_set_correction() {
 
 // ---- crossover: the equality-constrained QP on the iteration's active set ----
 template <int NX, int NU>
-std::uint64_t MpcQpSolver<NX, NU>::active_signature() const {
+std::uint64_t MpcQpSolver<NX, NU>::active_signature(double alpha) const {
   std::uint64_t h = 1469598103934665603ULL;  // FNV-1a over the active rows' numbers
   std::uint64_t base = 0;
   for (const Boxes* B : {&bx_, &bu_}) {
     for (int j = 0; j < B->nh; ++j) {
-      if (B->l(j) > B->t(j)) {
+      if (crossover_row(*B, j, alpha)) {
         h ^= base + static_cast<std::uint64_t>(j) + 1;
         h *= 1099511628211ULL;
       }
@@ -1870,11 +1870,11 @@ void MpcQpSolver<NX, NU>::restore_iterate(bool rows) {
 }
 
 template <int NX, int NU>
-bool MpcQpSolver<NX, NU>::polish() {
+bool MpcQpSolver<NX, NU>::polish(double alpha) {
   // Near its end the iteration knows the active set long before the
   // complementarity products reach the tolerances: on tracking-thesis-N150
   // the last six of twelve iterations only shrink them, at a factorisation
-  // each. With the set fixed (rows with l > t on their bounds, the others
+  // each. With the set fixed (crossover_row()s on their bounds, the others
   // left out) the QP is equality constrained. Its solution comes from the
   // augmented Lagrangian with penalty rho on the active rows: each solve
   // minimises J - l' c_A + rho/2 |c_A|^2 under the dynamics (c_A the active
@@ -1891,7 +1891,7 @@ bool MpcQpSolver<NX, NU>::polish() {
   bu_.D.head(eu).setZero();
   for (Boxes* B : {&bx_, &bu_}) {
     for (int j = 0; j < B->m; ++j) {
-      const bool on = B->l(j) > B->t(j);
+      const bool on = crossover_row(*B, j, alpha);
       B->act[j] = on ? 1 : 0;
       if (on) {
         B->D(B->idx[j]) += rho;
@@ -2254,21 +2254,23 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
       try_restart();
       continue;
     }
-    // The crossover is worth its factorisation only near the end, when the
-    // rows that are still weakly active (l ~ t) have been sorted out: within
-    // three decades of the gap test (about two iterations before the end),
-    // after a long step. tracking-thesis-N150: 12 iterations -> 10, 20.7 M
-    // -> 19.6 M instructions; at four decades a try at the iteration before
-    // fails on a few misjudged rows and costs what the success saves.
+    // The crossover is worth its factorisation only near the end, once the
+    // active rows stand apart (crossover_row): within five decades of the gap
+    // test (three or four iterations before the end), after a long step.
+    // tracking-thesis-N150: 12 iterations -> 8, 20.7 M -> 16.2 M
+    // instructions. With the bare ratio l > t as the test, a try before the
+    // last three decades failed on the misjudged rows (one at 1e3: 10
+    // iterations, 19.1 M); at six decades a try after the sixth step fails
+    // on tracking-thesis-N150 and costs what the others save.
     // Nor when the step has already met the gap test (the warm solves of a
     // shrinking TBVP, one iteration each: +26 % instructions over the run).
     if (!options_.polish || alpha < 0.9 || summary_.polish_tries >= 2) continue;
     const double gap_next = complementarity_sum();
-    if (gap_next <= gap_bound() || gap_next > 1e3 * gap_bound()) continue;
-    signature = active_signature();
+    if (gap_next <= gap_bound() || gap_next > 1e5 * gap_bound()) continue;
+    signature = active_signature(alpha);
     if (signature == failed_signature) continue;
     ++summary_.polish_tries;
-    if (polish()) {
+    if (polish(alpha)) {
       polishing = trial = true;
     } else {
       failed_signature = signature;

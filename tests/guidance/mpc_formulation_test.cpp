@@ -171,6 +171,33 @@ TEST(MpcFormulation, TiltMoveHasNoActiveBoundAndEndsAtTheUnconstrainedCheck) {
   }
 }
 
+TEST(MpcFormulation, TrackingCrossoverSkipsTheLastFourIterations) {
+  // tracking-thesis-N150 has 144 active rows, most of them rate rows, and
+  // idle z >= 0 rows at the first stages whose multipliers decay slowly. The
+  // crossover must tell the two apart (crossover_row: l > 10 t and a slack
+  // that the last step halved) to succeed after the eighth step: 8
+  // iterations against 12 without it. With the bare ratio l > t as its test
+  // it succeeded only after the tenth.
+  const MpcFormulation f = StandardProblem("tracking-thesis-N150").initial();
+  MpcGuidanceSolver on, off;
+  quadgnc::opt::MpcQpOptions o;
+  on.setup(f, o);
+  o.polish = false;
+  off.setup(f, o);
+  const auto a = on.solve(f);
+  const auto b = off.solve(f);
+  ASSERT_EQ(a.status, SolveStatus::kSolved) << a.BriefReport();
+  ASSERT_EQ(b.status, SolveStatus::kSolved) << b.BriefReport();
+  EXPECT_TRUE(a.polished);
+  EXPECT_EQ(a.polish_tries, 1);  // no failed try on the way
+  EXPECT_LE(a.iterations + 4, b.iterations) << a.iterations << " against " << b.iterations;
+  EXPECT_NEAR(a.objective, b.objective, 1e-7 * std::abs(b.objective));
+  std::vector<Vector3d> pa;
+  on.accelerations(pa);
+  expect_feasible(f, pa);
+  EXPECT_NEAR(formulation_objective(f, pa), a.objective, 1e-9 * std::abs(a.objective));
+}
+
 TEST(MpcFormulation, RecedingHorizonWarmEqualsColdAndAllocatesNothing) {
   for (const std::string name : {"tracking-figure8-N30", "tbvp-tilt-N150", "tbvp-thesis-N150"}) {
     const StandardProblem sp(name);

@@ -82,13 +82,15 @@
 // (infeasible or degenerate), or with soft rows.
 //
 // Crossover: near the end of the iteration (long steps, complementarity
-// within 1e3 of its test) the rows with multiplier above slack are fixed on
+// within 1e5 of its test) the rows that the iterate marks as active
+// (multiplier above ten times the slack, slack at least halved by the last
+// step: Tapia's indicator) are fixed on
 // their bounds and that equality-constrained QP is solved with one
 // factorisation (augmented Lagrangian, MpcQpOptions::polish). The point
 // ends the solve when the convergence test accepts it (Summary::polished):
 // the last iterations, which only shrink the complementarity products of an
 // active set already found, are skipped, and the active rows sit exactly on
-// their bounds. tracking-thesis-N150: 12 iterations -> 10.
+// their bounds. tracking-thesis-N150: 12 iterations -> 8.
 //
 // Starting points: a cold solve takes one affine Newton step from u = 0 in
 // full (dynamics and terminal rows then hold exactly) and floors each bound
@@ -195,8 +197,9 @@ struct MpcQpOptions {
   // always takes the warm-started iteration.
   bool warm_check = true;
   // Crossover of the interior-point iteration: once its steps are long
-  // (>= 0.9) and its complementarity is within 1e3 of the gap test, the rows
-  // it takes as active (multiplier above slack) are fixed and the
+  // (>= 0.9) and its complementarity is within 1e5 of the gap test, the rows
+  // it takes as active (multiplier above 10x the slack, and a slack that the
+  // last step at least halved) are fixed and the
   // equality-constrained QP with exactly those rows on their bounds is
   // solved (augmented Lagrangian: one factorisation with a penalty of 1e8
   // times the Hessian scale on the active components, up to four solves that
@@ -480,17 +483,28 @@ class MpcQpSolver {
     return h.is_x ? x_(i) + dx_(i) : u_(i) + du_(i);
   }
   // Crossover (MpcQpOptions::polish): the iterate is kept, then replaced by
-  // the solution of the QP with the rows that have l > t on their bounds,
-  // with its residuals computed (the caller's convergence test decides).
-  // False (iterate restored) when it could not be formed.
-  bool polish();
+  // the solution of the QP with the crossover_row()s on their bounds, with
+  // its residuals computed (the caller's convergence test decides). alpha:
+  // the length of the step just taken. False (iterate restored) when it
+  // could not be formed.
+  bool polish(double alpha);
+  // A row that the crossover takes as active after a step of length alpha:
+  // l > 10 t, and t at most half its value before the step. The ratio alone
+  // (l > t) also takes idle rows whose multipliers decay slowly:
+  // tracking-thesis-N150 after its seventh step has 28 of them, among them
+  // z >= 0 at stage 1, which contradicts the active rate row of stage 0
+  // (both fix a_z0). Their slacks have stopped shrinking; an active row's
+  // falls by the step length each iteration.
+  [[nodiscard]] static bool crossover_row(const Boxes& B, int j, double alpha) {
+    return B.l(j) > 10.0 * B.t(j) && 2.0 * B.t(j) <= B.t(j) - alpha * B.dt(j);
+  }
   // The iterate (x, u, costates, terminal multiplier; with rows, the hard
   // rows' slacks and multipliers too) kept aside and put back: a warm
   // request's check and a crossover try overwrite it.
   void keep_iterate(bool rows);
   void restore_iterate(bool rows);
-  // Hash of the rows with l > t (hard rows only), to tell active sets apart.
-  std::uint64_t active_signature() const;
+  // Hash of the crossover rows (hard rows only), to tell active sets apart.
+  std::uint64_t active_signature(double alpha) const;
   void compute_residuals();
   void barrier_terms(bool corrector, double sigma_mu);
   bool factorize(bool boosted);  // boosted: regularisation relative to the diagonal
