@@ -53,6 +53,22 @@ void expect_feasible(const MpcFormulation& f, const std::vector<Vector3d>& a) {
   }
 }
 
+// One problem, two solvers: the second with `change` applied to the default
+// options (an independent path to the same optimum).
+struct SolverPair {
+  MpcGuidanceSolver on, off;
+  quadgnc::opt::MpcQpSummary a, b;
+};
+template <typename Change>
+void solve_both(const MpcFormulation& f, Change change, SolverPair& p) {
+  quadgnc::opt::MpcQpOptions o;
+  p.on.setup(f, o);
+  change(o);
+  p.off.setup(f, o);
+  p.a = p.on.solve(f);
+  p.b = p.off.solve(f);
+}
+
 class Standard : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(Standard, SolvesFeasiblyAndJMatchesTheSolverObjective) {
@@ -146,13 +162,10 @@ TEST(MpcFormulation, TiltMoveHasNoActiveBoundAndEndsAtTheUnconstrainedCheck) {
   for (const std::string name : {"tbvp-tilt-N150", "tbvp-thesis-N150"}) {
     const bool tilt = name == "tbvp-tilt-N150";
     const MpcFormulation f = StandardProblem(name).initial();
-    MpcGuidanceSolver on, off;
-    quadgnc::opt::MpcQpOptions o;
-    on.setup(f, o);
-    o.unconstrained_check = false;
-    off.setup(f, o);
-    const auto a = on.solve(f);
-    const auto b = off.solve(f);
+    SolverPair p;
+    solve_both(
+        f, [](quadgnc::opt::MpcQpOptions& o) { o.unconstrained_check = false; }, p);
+    const auto& [on, off, a, b] = p;
     ASSERT_EQ(a.status, SolveStatus::kSolved) << name;
     ASSERT_EQ(b.status, SolveStatus::kSolved) << name;
     EXPECT_EQ(a.unconstrained_optimum, tilt) << name;
@@ -179,13 +192,10 @@ TEST(MpcFormulation, TrackingCrossoverSkipsTheLastFourIterations) {
   // iterations against 12 without it. With the bare ratio l > t as its test
   // it succeeded only after the tenth.
   const MpcFormulation f = StandardProblem("tracking-thesis-N150").initial();
-  MpcGuidanceSolver on, off;
-  quadgnc::opt::MpcQpOptions o;
-  on.setup(f, o);
-  o.polish = false;
-  off.setup(f, o);
-  const auto a = on.solve(f);
-  const auto b = off.solve(f);
+  SolverPair p;
+  solve_both(
+      f, [](quadgnc::opt::MpcQpOptions& o) { o.polish = false; }, p);
+  const auto& [on, off, a, b] = p;
   ASSERT_EQ(a.status, SolveStatus::kSolved) << a.BriefReport();
   ASSERT_EQ(b.status, SolveStatus::kSolved) << b.BriefReport();
   EXPECT_TRUE(a.polished);
