@@ -330,6 +330,9 @@ void MpcQpSolver<NX, NU>::setup(const MpcQpDims& dims, const MpcQpOptions& optio
   a_cnt_.assign(N, 0);
   b_cnt_.assign(N, 0);
   sparse_.assign(N, 0);
+  a_diag_.assign(N, StateVec::Ones(nx_));
+  a_off_.assign(static_cast<std::size_t>(N) * nx_ * nx_, Nz{0, 0, 0.0});
+  a_off_cnt_.assign(N, 0);
   PA_ = MatXX::Zero(nx_, nx_);
   Yt_ = MatXX::Zero(nx_, nx_);
   PB_ = MatXU::Zero(nx_, nu_);
@@ -483,6 +486,12 @@ void MpcQpSolver<NX, NU>::set_dynamics(int k, const MatXX& A, const MatXU& B, co
       if (B(i, j) != 0.0) bn[nb++] = Nz{i, j, B(i, j)};
   a_cnt_[k] = na;
   b_cnt_[k] = nb;
+  a_diag_[k] = A.diagonal();
+  Nz* ao = a_off_.data() + static_cast<std::size_t>(k) * nx_ * nx_;
+  int no = 0;
+  for (int t = 0; t < na; ++t)
+    if (an[t].i != an[t].j) ao[no++] = an[t];
+  a_off_cnt_[k] = no;
   sparse_[k] = 2 * na <= nx_ * nx_ ? 1 : 0;
   c_[k] = c;
 }
@@ -703,14 +712,22 @@ void stage_mul_add(bool sparse, const NzT* nz, int cnt, const Mat& M, const X& x
 template <int NX, int NU>
 template <typename X, typename Y>
 void MpcQpSolver<NX, NU>::a_mul_add(int k, const X& x, Y& y) const {
-  stage_mul_add<false>(sparse_[k] != 0, a_nz_.data() + static_cast<std::size_t>(k) * nx_ * nx_,
-                       a_cnt_[k], A_[k], x, y);
+  if (sparse_[k] == 0) {
+    y.noalias() += A_[k].lazyProduct(x);
+    return;
+  }
+  y += a_diag_[k].cwiseProduct(x);
+  nz_mul_add(a_off_.data() + static_cast<std::size_t>(k) * nx_ * nx_, a_off_cnt_[k], x, y);
 }
 template <int NX, int NU>
 template <typename X, typename Y>
 void MpcQpSolver<NX, NU>::a_tmul_add(int k, const X& x, Y& y) const {
-  stage_mul_add<true>(sparse_[k] != 0, a_nz_.data() + static_cast<std::size_t>(k) * nx_ * nx_,
-                      a_cnt_[k], A_[k], x, y);
+  if (sparse_[k] == 0) {
+    y.noalias() += A_[k].transpose().lazyProduct(x);
+    return;
+  }
+  y += a_diag_[k].cwiseProduct(x);
+  nz_tmul_add(a_off_.data() + static_cast<std::size_t>(k) * nx_ * nx_, a_off_cnt_[k], x, y);
 }
 template <int NX, int NU>
 template <typename X, typename Y>

@@ -581,6 +581,12 @@ class MpcQpSolver {
   std::vector<Nz> a_nz_, b_nz_;
   std::vector<int> a_cnt_, b_cnt_;
   std::vector<char> sparse_;
+  // The same A_k split for its products with a vector: the diagonal as a
+  // vector (one vectorised multiply-add; a double integrator's is all ones)
+  // and the off-diagonal nonzeros.
+  std::vector<StateVec> a_diag_;
+  std::vector<Nz> a_off_;
+  std::vector<int> a_off_cnt_;
   // Nonzeros of Q_k and S_k (k = 0..N), for the cost gradient of the
   // residuals: the formulation's stage cost weighs a few states (the
   // accelerations of a TBVP), so a dense Q_k x_k is mostly zeros.
