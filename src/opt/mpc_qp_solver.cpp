@@ -34,19 +34,24 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // bookkeeping): measured 3-4 on the 9-state problems.
 constexpr double kFactorizeWork = 3.0;
 // y <- L^{-1} y and y <- L^{-T} y on the leading m x m block of a lower
-// triangular L (the active-set phase's factor of G_AA).
+// triangular L (the active-set phase's factor of G_AA), both over the
+// contiguous columns of L: an axpy per column forward, a dot product per
+// column backward. (Row by row, the inner loops read L with stride m and
+// form each y(a) by a chain of dependent subtractions: 7 % of a
+// tracking-figure8-N30 solve.)
 template <typename MatL>
 void lower_solve(const MatL& L, int m, Eigen::VectorXd& y) {
-  for (int a = 0; a < m; ++a) {
-    for (int b = 0; b < a; ++b) y(a) -= L(a, b) * y(b);
-    y(a) /= L(a, a);
+  for (int b = 0; b < m; ++b) {
+    y(b) /= L(b, b);
+    const int rest = m - b - 1;
+    y.segment(b + 1, rest) -= y(b) * L.col(b).segment(b + 1, rest);
   }
 }
 template <typename MatL>
 void lower_tsolve(const MatL& L, int m, Eigen::VectorXd& y) {
   for (int a = m - 1; a >= 0; --a) {
-    for (int b = a + 1; b < m; ++b) y(a) -= L(b, a) * y(b);
-    y(a) /= L(a, a);
+    const int rest = m - a - 1;
+    y(a) = (y(a) - L.col(a).segment(a + 1, rest).dot(y.segment(a + 1, rest))) / L(a, a);
   }
 }
 // steady_clock now, in us (the active-set phase's time budget).
@@ -1742,7 +1747,9 @@ bool MpcQpSolver<NX, NU>::active_set_phase() {
     summary_.active_set_steps = step + 1;
     if (entering) {
       row_response(pending, as_v_.col(m));
-      if (!as_v_.col(m).head(nc).allFinite()) return false;
+      // One vectorised sum instead of allFinite (3 % of a
+      // tracking-figure8-N30 solve): a NaN or an infinity survives it.
+      if (!std::isfinite(as_v_.col(m).head(nc).sum())) return false;
     }
     entering = false;
     const auto vp = as_v_.col(m);
