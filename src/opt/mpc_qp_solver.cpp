@@ -717,22 +717,18 @@ void stage_mul_add(bool sparse, const NzT* nz, int cnt, const Mat& M, const X& x
 template <int NX, int NU>
 template <typename X, typename Y>
 void MpcQpSolver<NX, NU>::a_mul_add(int k, const X& x, Y& y) const {
-  if (sparse_[k] == 0) {
-    y.noalias() += A_[k].lazyProduct(x);
-    return;
-  }
-  y += a_diag_[k].cwiseProduct(x);
-  nz_mul_add(a_off_.data() + static_cast<std::size_t>(k) * nx_ * nx_, a_off_cnt_[k], x, y);
+  const bool sp = sparse_[k] != 0;
+  if (sp) y += a_diag_[k].cwiseProduct(x);
+  stage_mul_add<false>(sp, a_off_.data() + static_cast<std::size_t>(k) * nx_ * nx_, a_off_cnt_[k],
+                       A_[k], x, y);
 }
 template <int NX, int NU>
 template <typename X, typename Y>
 void MpcQpSolver<NX, NU>::a_tmul_add(int k, const X& x, Y& y) const {
-  if (sparse_[k] == 0) {
-    y.noalias() += A_[k].transpose().lazyProduct(x);
-    return;
-  }
-  y += a_diag_[k].cwiseProduct(x);
-  nz_tmul_add(a_off_.data() + static_cast<std::size_t>(k) * nx_ * nx_, a_off_cnt_[k], x, y);
+  const bool sp = sparse_[k] != 0;
+  if (sp) y += a_diag_[k].cwiseProduct(x);
+  stage_mul_add<true>(sp, a_off_.data() + static_cast<std::size_t>(k) * nx_ * nx_, a_off_cnt_[k],
+                      A_[k], x, y);
 }
 template <int NX, int NU>
 template <typename X, typename Y>
