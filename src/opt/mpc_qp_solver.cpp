@@ -179,6 +179,27 @@ void chol_backward(const MatL& L, MatX& X) {
     X.row(i) /= L(i, i);
   }
 }
+// The same solves on the transpose: Xt <- Xt L^{-T} (= (L^{-1} X)') and
+// Xt <- Xt L^{-1}. With X of nu x nx stored as Xt (nx x nu), each row
+// operation above is a contiguous column update of length nx, which
+// vectorises (the strided rows of X cost twice as many instructions), and
+// every entry sees the same operations in the same order.
+template <typename MatL, typename MatXt>
+void chol_forward_t(const MatL& L, MatXt& Xt) {
+  const Eigen::Index n = L.rows();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index l = 0; l < i; ++l) Xt.col(i) -= L(i, l) * Xt.col(l);
+    Xt.col(i) /= L(i, i);
+  }
+}
+template <typename MatL, typename MatXt>
+void chol_backward_t(const MatL& L, MatXt& Xt) {
+  const Eigen::Index n = L.rows();
+  for (Eigen::Index i = n - 1; i >= 0; --i) {
+    for (Eigen::Index l = i + 1; l < n; ++l) Xt.col(i) -= L(l, i) * Xt.col(l);
+    Xt.col(i) /= L(i, i);
+  }
+}
 // y += M x and y += M' x over the nonzeros of M (A_k, B_k of a sparse stage).
 template <typename NzT, typename X, typename Y>
 void nz_mul_add(const NzT* nz, int cnt, const X& x, Y& y) {
@@ -202,6 +223,21 @@ void nz_col_product(const NzT* nz, int cnt, const MatX& X, MatY& Y) {
       Y.col(j).setZero();
     }
   }
+}
+// Y = X M for M = diag(d) + the off-diagonal nonzeros of a sparse A_k: the
+// diagonal is one vectorised column scaling, not one column update per entry
+// (A_k of an integrator chain has ones on it: half of its nonzeros).
+template <typename Vec, typename NzT, typename MatX, typename MatY>
+void diag_nz_col_product(const Vec& d, const NzT* off, int cnt, const MatX& X, MatY& Y) {
+  Y.noalias() = X * d.asDiagonal();
+  for (int t = 0; t < cnt; ++t) Y.col(off[t].j) += off[t].v * X.col(off[t].i);
+}
+// Y = C + X M for the same M (one pass over Y for C and the diagonal).
+template <typename MatC, typename Vec, typename NzT, typename MatX, typename MatY>
+void diag_nz_col_product_plus(const MatC& C, const Vec& d, const NzT* off, int cnt, const MatX& X,
+                              MatY& Y) {
+  Y.noalias() = C + X * d.asDiagonal();
+  for (int t = 0; t < cnt; ++t) Y.col(off[t].j) += off[t].v * X.col(off[t].i);
 }
 // A = L L' in place: L in the lower triangle (the strict upper one is left
 // as it was and never read). False when a pivot is not positive (or NaN).
@@ -238,25 +274,23 @@ void add_prod(MatC& C, const MatXt& Xt, const MatY& Y) {
   for (Eigen::Index j = 0; j < C.cols(); ++j)
     for (Eigen::Index l = 0; l < Xt.cols(); ++l) C.col(j) += Xt.col(l) * Y(l, j);
 }
-// C += X' Y for X, Y of nu x nx: X' is formed once (in Xt) and add_prod runs;
-// Eigen's lazy product of a transposed nu x nx matrix computes nx^2 strided
-// dot products of length nu instead (14 % of a tbvp-thesis-N150 solve).
-// With one input row X' is already a contiguous column: Eigen's product is
-// used as is (the copy cost 2 % of a tbvp-tilt-N150 solve).
-template <typename MatC, typename MatX, typename MatY, typename MatXt>
-void add_tprod(MatC& C, const MatX& X, const MatY& Y, MatXt& Xt) {
-  if constexpr (MatX::RowsAtCompileTime == 1) {
-    C.noalias() += X.transpose().lazyProduct(Y);
-  } else {
-    Xt = X.transpose();
-    add_prod(C, Xt, Y);
+// The lower triangle of C -= Yt Yt' (Yt of nx x nu), for a symmetric C
+// whose upper triangle is then mirrored from it. At a fixed size the
+// columns from nx/2 on update only their lower part (a fixed-size tail);
+// at a run-time size every column is updated in full.
+template <typename MatC, typename MatYt>
+void sub_prod_self_lower(MatC& C, const MatYt& Yt) {
+  constexpr int kN = MatC::RowsAtCompileTime;
+  constexpr int kHalf = kN == Eigen::Dynamic ? 0 : kN / 2;
+  const Eigen::Index n = C.cols();
+  const Eigen::Index split = kN == Eigen::Dynamic ? n : kHalf;
+  for (Eigen::Index j = 0; j < split; ++j)
+    for (Eigen::Index l = 0; l < Yt.cols(); ++l) C.col(j) -= Yt.col(l) * Yt(j, l);
+  if constexpr (kN != Eigen::Dynamic) {
+    for (Eigen::Index j = split; j < n; ++j)
+      for (Eigen::Index l = 0; l < Yt.cols(); ++l)
+        C.col(j).template tail<kN - kHalf>() -= Yt.col(l).template tail<kN - kHalf>() * Yt(j, l);
   }
-}
-// C -= Y' Y (Y of nu x nx): add_prod with Yt = -Y'.
-template <typename MatC, typename MatY, typename MatYt>
-void sub_tprod_self(MatC& C, const MatY& Y, MatYt& Yt) {
-  Yt = -Y.transpose();
-  add_prod(C, Yt, Y);
 }
 }  // namespace
 
@@ -341,7 +375,6 @@ void MpcQpSolver<NX, NU>::setup(const MpcQpDims& dims, const MpcQpOptions& optio
   PA_ = MatXX::Zero(nx_, nx_);
   Yt_ = MatXX::Zero(nx_, nx_);
   PB_ = MatXU::Zero(nx_, nu_);
-  XtU_ = MatXU::Zero(nx_, nu_);
   WtB_ = MatXU::Zero(nx_, nu_);
   c_.assign(N, StateVec::Zero(nx_));
   Q_.assign(N + 1, MatXX::Zero(nx_, nx_));
@@ -392,8 +425,6 @@ void MpcQpSolver<NX, NU>::setup(const MpcQpDims& dims, const MpcQpOptions& optio
   gu_.setZero(n_inputs);
   hx_.setZero(n_states);
   hu_.setZero(n_inputs);
-  BW_ = MatUX::Zero(nu_, nx_);
-  RBW_ = MatUX::Zero(nu_, nx_);
   G_ = MatXX::Zero(nx_, nx_);
   Gf_ = MatXX::Zero(nx_, nx_);
   G_llt_.compute(MatXX::Identity(nx_, nx_));
@@ -403,6 +434,9 @@ void MpcQpSolver<NX, NU>::setup(const MpcQpDims& dims, const MpcQpOptions& optio
   AtP_ = MatXX::Zero(nx_, nx_);
   BtP_ = MatUX::Zero(nu_, nx_);
   Ge_ = MatUX::Zero(nu_, nx_);
+  GeT_ = MatXU::Zero(nx_, nu_);
+  KT_ = MatXU::Zero(nx_, nu_);
+  RBWT_ = MatXU::Zero(nx_, nu_);
   Re_ = MatUU::Zero(nu_, nu_);
   tx_ = StateVec::Zero(nx_);
   tx2_ = StateVec::Zero(nx_);
@@ -1071,21 +1105,23 @@ bool MpcQpSolver<NX, NU>::factorize(bool boosted) {
   for (int k = n_ - 1; k >= 0; --k) {
     const MatXX& P = P_[k + 1];
     const bool sp = sparse_[k] != 0;
-    const Nz* an = a_nz_.data() + static_cast<std::size_t>(k) * nx_ * nx_;
     const Nz* bn = b_nz_.data() + static_cast<std::size_t>(k) * nx_ * nu_;
-    const int na = a_cnt_[k], nb = b_cnt_[k];
+    const int nb = b_cnt_[k];
+    const Nz* ao = a_off_.data() + static_cast<std::size_t>(k) * nx_ * nx_;
+    const int no = a_off_cnt_[k];
+    const StateVec& ad = a_diag_[k];
     Re_ = R_[k];
-    Ge_ = S_[k];
     if (sp) {
       // Column operations only: PB = P B, B'P = (PB)' (P symmetric), then
       // Re += (B'P) B and Ge += (B'P) A over the nonzeros of B and A.
       nz_col_product(bn, nb, P, PB_);
       BtP_ = PB_.transpose();
       for (int t = 0; t < nb; ++t) Re_.col(bn[t].j) += bn[t].v * BtP_.col(bn[t].i);
-      for (int t = 0; t < na; ++t) Ge_.col(an[t].j) += an[t].v * BtP_.col(an[t].i);
+      diag_nz_col_product_plus(S_[k], ad, ao, no, BtP_, Ge_);
     } else {
       BtP_.noalias() = B_[k].transpose().lazyProduct(P);
       Re_.noalias() += BtP_.lazyProduct(B_[k]);
+      Ge_ = S_[k];
       Ge_.noalias() += BtP_.lazyProduct(A_[k]);
     }
     Re_.diagonal() += seg_u(bu_.D, k);
@@ -1098,9 +1134,11 @@ bool MpcQpSolver<NX, NU>::factorize(bool boosted) {
     if (!chol_factor(L)) return false;
     // Y = L^{-1} Ge gives both the gain K = -Re^{-1} Ge = -L^{-T} Y and the
     // cost-to-go term Ge' K = -Y' Y (below).
-    chol_forward(L, Ge_);
-    K_[k] = -Ge_;
-    chol_backward(L, K_[k]);
+    GeT_ = Ge_.transpose();
+    chol_forward_t(L, GeT_);
+    KT_ = -GeT_;
+    chol_backward_t(L, KT_);
+    K_[k] = KT_.transpose();
     if (nt_ > 0 && fold_ == 0) {
       // M_k = -Re^{-1} B'W_{k+1};  G += (B'W)' Re^{-1} (B'W);  W_k = A'W + K'(B'W).
       // Stored transposed (Wt_k = W_k'), so that Wt_k = Wt_{k+1} A + (Wt_{k+1} B) K
@@ -1111,15 +1149,17 @@ bool MpcQpSolver<NX, NU>::factorize(bool boosted) {
       } else {
         WtB_.noalias() = Wt1.lazyProduct(B_[k]);
       }
-      BW_ = WtB_.transpose();
-      RBW_ = BW_;
-      chol_solve(L, RBW_);
-      Mk_[k] = -RBW_;
-      add_tprod(G_, BW_, RBW_, XtU_);
+      // (Re^{-1} B'W)' by columns; G += (B'W)' (Re^{-1} B'W) as column updates.
+      RBWT_ = WtB_;
+      chol_forward_t(L, RBWT_);
+      chol_backward_t(L, RBWT_);
+      Mk_[k] = -RBWT_.transpose();
+      for (Eigen::Index j = 0; j < G_.cols(); ++j)
+        for (Eigen::Index l = 0; l < WtB_.cols(); ++l) G_.col(j) += WtB_.col(l) * RBWT_(j, l);
       if (k >= 1) {
         MatXX& Wt = Wk_[k];
         if (sp) {
-          nz_col_product(an, na, Wt1, Wt);
+          diag_nz_col_product(ad, ao, no, Wt1, Wt);
         } else {
           Wt.noalias() = Wt1.lazyProduct(A_[k]);
         }
@@ -1128,17 +1168,17 @@ bool MpcQpSolver<NX, NU>::factorize(bool boosted) {
     }
     if (k >= 1) {
       MatXX& Pk = P_[k];
-      Pk = Q_[k];
       if (sp) {
         // A'PA = (PA)' A by column operations on PA and on Yt = (PA)'.
-        nz_col_product(an, na, P, PA_);
+        diag_nz_col_product(ad, ao, no, P, PA_);
         Yt_ = PA_.transpose();
-        for (int t = 0; t < na; ++t) Pk.col(an[t].j) += an[t].v * Yt_.col(an[t].i);
+        diag_nz_col_product_plus(Q_[k], ad, ao, no, Yt_, Pk);
       } else {
+        Pk = Q_[k];
         AtP_.noalias() = A_[k].transpose().lazyProduct(P);
         Pk.noalias() += AtP_.lazyProduct(A_[k]);
       }
-      sub_tprod_self(Pk, Ge_, XtU_);
+      sub_prod_self_lower(Pk, GeT_);
       Pk.diagonal() += seg_x(bx_.D, k);
       // Rounding leaves A'PA + Ge'K a few ulps from symmetric; the lower
       // triangle (the one every Cholesky factor reads) is mirrored up, at a

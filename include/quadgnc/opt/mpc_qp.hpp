@@ -593,7 +593,7 @@ class MpcQpSolver {
   std::vector<Nz> q_nz_, s_nz_;
   std::vector<int> q_cnt_, s_cnt_;
   MatXX PA_, Yt_;
-  MatXU PB_, WtB_, XtU_;
+  MatXU PB_, WtB_;
   std::vector<MatUU> R_;
   std::vector<MatUX> S_;
   std::vector<StateVec> c_, q_;
@@ -624,7 +624,6 @@ class MpcQpSolver {
   Eigen::VectorXd pvec_, kvec_;  // linear Riccati terms (flat)
   Eigen::VectorXd gx_, gu_;      // Newton gradient (flat)
   Eigen::VectorXd hx_, hu_;      // cost gradient H z + q_lin (flat, compute_residuals)
-  MatUX BW_, RBW_;
   // Terminal sensitivities stored by the factorisation: d p_k / d nu = W_k
   // (k = 1..N, stored transposed: Wk_[k] = W_k') and d k_k / d nu = M_k =
   // -Re_k^{-1} B_k' W_{k+1}, so the multiplier enters each Newton solve by
@@ -642,6 +641,7 @@ class MpcQpSolver {
   // temporaries
   MatXX AtP_;
   MatUX BtP_, Ge_;
+  MatXU GeT_, KT_, RBWT_;  // Ge', K', (Re^{-1} B'W)': the triangular solves by columns
   MatUU Re_;
   StateVec tx_, tx2_;
   InputVec tu_;
