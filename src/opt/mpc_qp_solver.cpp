@@ -163,41 +163,33 @@ namespace {
 // Cholesky factor of small fixed size, by row operations on X (Eigen's
 // triangular solves with a matrix right-hand side take a generic blocked path
 // that costs more than the whole Riccati step at these sizes).
-template <typename MatL, typename MatX>
+// ByColumns: X is given as its transpose Xt (Xt <- Xt L^{-T}, Xt <- Xt L^{-1}),
+// so that each row operation is a contiguous column update (nu x nx gains and
+// sensitivities of a Riccati stage: their strided rows cost twice the
+// instructions); every entry sees the same operations in the same order.
+template <bool ByColumns, typename MatX>
+auto line(MatX& X, Eigen::Index i) {
+  if constexpr (ByColumns) {
+    return X.col(i);
+  } else {
+    return X.row(i);
+  }
+}
+template <bool ByColumns = false, typename MatL, typename MatX>
 void chol_forward(const MatL& L, MatX& X) {
   const Eigen::Index n = L.rows();
   for (Eigen::Index i = 0; i < n; ++i) {
-    for (Eigen::Index l = 0; l < i; ++l) X.row(i) -= L(i, l) * X.row(l);
-    X.row(i) /= L(i, i);
+    for (Eigen::Index l = 0; l < i; ++l) line<ByColumns>(X, i) -= L(i, l) * line<ByColumns>(X, l);
+    line<ByColumns>(X, i) /= L(i, i);
   }
 }
-template <typename MatL, typename MatX>
+template <bool ByColumns = false, typename MatL, typename MatX>
 void chol_backward(const MatL& L, MatX& X) {
   const Eigen::Index n = L.rows();
   for (Eigen::Index i = n - 1; i >= 0; --i) {
-    for (Eigen::Index l = i + 1; l < n; ++l) X.row(i) -= L(l, i) * X.row(l);
-    X.row(i) /= L(i, i);
-  }
-}
-// The same solves on the transpose: Xt <- Xt L^{-T} (= (L^{-1} X)') and
-// Xt <- Xt L^{-1}. With X of nu x nx stored as Xt (nx x nu), each row
-// operation above is a contiguous column update of length nx, which
-// vectorises (the strided rows of X cost twice as many instructions), and
-// every entry sees the same operations in the same order.
-template <typename MatL, typename MatXt>
-void chol_forward_t(const MatL& L, MatXt& Xt) {
-  const Eigen::Index n = L.rows();
-  for (Eigen::Index i = 0; i < n; ++i) {
-    for (Eigen::Index l = 0; l < i; ++l) Xt.col(i) -= L(i, l) * Xt.col(l);
-    Xt.col(i) /= L(i, i);
-  }
-}
-template <typename MatL, typename MatXt>
-void chol_backward_t(const MatL& L, MatXt& Xt) {
-  const Eigen::Index n = L.rows();
-  for (Eigen::Index i = n - 1; i >= 0; --i) {
-    for (Eigen::Index l = i + 1; l < n; ++l) Xt.col(i) -= L(l, i) * Xt.col(l);
-    Xt.col(i) /= L(i, i);
+    for (Eigen::Index l = i + 1; l < n; ++l)
+      line<ByColumns>(X, i) -= L(l, i) * line<ByColumns>(X, l);
+    line<ByColumns>(X, i) /= L(i, i);
   }
 }
 // y += M x and y += M' x over the nonzeros of M (A_k, B_k of a sparse stage).
@@ -1135,9 +1127,9 @@ bool MpcQpSolver<NX, NU>::factorize(bool boosted) {
     // Y = L^{-1} Ge gives both the gain K = -Re^{-1} Ge = -L^{-T} Y and the
     // cost-to-go term Ge' K = -Y' Y (below).
     GeT_ = Ge_.transpose();
-    chol_forward_t(L, GeT_);
+    chol_forward<true>(L, GeT_);
     KT_ = -GeT_;
-    chol_backward_t(L, KT_);
+    chol_backward<true>(L, KT_);
     K_[k] = KT_.transpose();
     if (nt_ > 0 && fold_ == 0) {
       // M_k = -Re^{-1} B'W_{k+1};  G += (B'W)' Re^{-1} (B'W);  W_k = A'W + K'(B'W).
@@ -1151,8 +1143,8 @@ bool MpcQpSolver<NX, NU>::factorize(bool boosted) {
       }
       // (Re^{-1} B'W)' by columns; G += (B'W)' (Re^{-1} B'W) as column updates.
       RBWT_ = WtB_;
-      chol_forward_t(L, RBWT_);
-      chol_backward_t(L, RBWT_);
+      chol_forward<true>(L, RBWT_);
+      chol_backward<true>(L, RBWT_);
       Mk_[k] = -RBWT_.transpose();
       for (Eigen::Index j = 0; j < G_.cols(); ++j)
         for (Eigen::Index l = 0; l < WtB_.cols(); ++l) G_.col(j) += WtB_.col(l) * RBWT_(j, l);
