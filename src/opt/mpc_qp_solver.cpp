@@ -231,6 +231,34 @@ void diag_nz_col_product_plus(const MatC& C, const Vec& d, const NzT* off, int c
   Y.noalias() = C + X * d.asDiagonal();
   for (int t = 0; t < cnt; ++t) Y.col(off[t].j) += off[t].v * X.col(off[t].i);
 }
+// The same for a symmetric Y whose upper triangle is then mirrored from the
+// lower one: at a fixed size the columns from n/2 on are formed on their
+// lower part only (the split of sub_prod_self_lower); the block above it is
+// left as it was.
+template <typename MatC, typename Vec, typename NzT, typename MatX, typename MatY>
+void diag_nz_col_product_plus_lower(const MatC& C, const Vec& d, const NzT* off, int cnt,
+                                    const MatX& X, MatY& Y) {
+  constexpr int kN = MatY::RowsAtCompileTime;
+  if constexpr (kN == Eigen::Dynamic || kN < 4) {
+    diag_nz_col_product_plus(C, d, off, cnt, X, Y);
+  } else {
+    constexpr int kHalf = kN / 2, kRest = kN - kHalf;
+    Y.template leftCols<kHalf>().noalias() =
+        C.template leftCols<kHalf>() +
+        X.template leftCols<kHalf>() * d.template head<kHalf>().asDiagonal();
+    Y.template bottomRightCorner<kRest, kRest>().noalias() =
+        C.template bottomRightCorner<kRest, kRest>() +
+        X.template bottomRightCorner<kRest, kRest>() * d.template tail<kRest>().asDiagonal();
+    for (int t = 0; t < cnt; ++t) {
+      const int j = off[t].j;
+      if (j < kHalf) {
+        Y.col(j) += off[t].v * X.col(off[t].i);
+      } else {
+        Y.col(j).template tail<kRest>() += off[t].v * X.col(off[t].i).template tail<kRest>();
+      }
+    }
+  }
+}
 // A = L L' in place: L in the lower triangle (the strict upper one is left
 // as it was and never read). False when a pivot is not positive (or NaN).
 // At the input sizes of a Riccati step (1-4) this is a few dozen
@@ -1164,7 +1192,7 @@ bool MpcQpSolver<NX, NU>::factorize(bool boosted) {
         // A'PA = (PA)' A by column operations on PA and on Yt = (PA)'.
         diag_nz_col_product(ad, ao, no, P, PA_);
         Yt_ = PA_.transpose();
-        diag_nz_col_product_plus(Q_[k], ad, ao, no, Yt_, Pk);
+        diag_nz_col_product_plus_lower(Q_[k], ad, ao, no, Yt_, Pk);
       } else {
         Pk = Q_[k];
         AtP_.noalias() = A_[k].transpose().lazyProduct(P);
@@ -1172,9 +1200,11 @@ bool MpcQpSolver<NX, NU>::factorize(bool boosted) {
       }
       sub_prod_self_lower(Pk, GeT_);
       Pk.diagonal() += seg_x(bx_.D, k);
-      // Rounding leaves A'PA + Ge'K a few ulps from symmetric; the lower
-      // triangle (the one every Cholesky factor reads) is mirrored up, at a
-      // third of the cost of averaging with the transpose.
+      // P_k is formed on its lower triangle (the one every Cholesky factor
+      // reads; at a fixed size the block above the right half columns is
+      // stale) and mirrored up. Rounding would leave a full A'PA + Ge'K a
+      // few ulps from symmetric anyway; the mirror costs a third of
+      // averaging with the transpose.
       for (Eigen::Index j = 1; j < Pk.cols(); ++j)
         for (Eigen::Index i = 0; i < j; ++i) Pk(i, j) = Pk(j, i);
       if (nt_ > 0 && fold_ == 0 && options_.fold_terminal && (n_ - k) * nu_ >= nt_ &&
