@@ -256,7 +256,10 @@ void MpcGuidanceSolver::load(const MpcFormulation& f) {
                    Eigen::Vector3d::Zero(), Eigen::Matrix<double, 1, 1>::Zero());
       }
       for (int k = 0; k < N; ++k) {
-        const double d = k < P ? f.da_max_mps2(i) : kInf;
+        // No rate bound after the control horizon (an if, not ?: with the
+        // infinite constant, which clang-tidy 14 takes for a narrowing).
+        double d = kInf;
+        if (k < P) d = f.da_max_mps2(i);
         s.set_input_bounds(k, Eigen::Matrix<double, 1, 1>(-d), Eigen::Matrix<double, 1, 1>(d));
       }
       for (int k = 1; k <= N; ++k) {
