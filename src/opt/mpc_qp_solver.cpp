@@ -216,33 +216,43 @@ void nz_col_product(const NzT* nz, int cnt, const MatX& X, MatY& Y) {
     }
   }
 }
+// Y += X M over the nonzeros of M.
+template <typename NzT, typename MatX, typename MatY>
+void nz_col_add(const NzT* nz, int cnt, const MatX& X, MatY& Y) {
+  for (int t = 0; t < cnt; ++t) Y.col(nz[t].j) += nz[t].v * X.col(nz[t].i);
+}
 // Y = X M for M = diag(d) + the off-diagonal nonzeros of a sparse A_k: the
 // diagonal is one vectorised column scaling, not one column update per entry
 // (A_k of an integrator chain has ones on it: half of its nonzeros).
 template <typename Vec, typename NzT, typename MatX, typename MatY>
 void diag_nz_col_product(const Vec& d, const NzT* off, int cnt, const MatX& X, MatY& Y) {
   Y.noalias() = X * d.asDiagonal();
-  for (int t = 0; t < cnt; ++t) Y.col(off[t].j) += off[t].v * X.col(off[t].i);
+  nz_col_add(off, cnt, X, Y);
 }
 // Y = C + X M for the same M (one pass over Y for C and the diagonal).
 template <typename MatC, typename Vec, typename NzT, typename MatX, typename MatY>
 void diag_nz_col_product_plus(const MatC& C, const Vec& d, const NzT* off, int cnt, const MatX& X,
                               MatY& Y) {
   Y.noalias() = C + X * d.asDiagonal();
-  for (int t = 0; t < cnt; ++t) Y.col(off[t].j) += off[t].v * X.col(off[t].i);
+  nz_col_add(off, cnt, X, Y);
 }
+// Symmetric n x n results formed on their lower triangle only (then mirrored
+// up) split their columns at kLowerSplit: the columns from it on are updated
+// on their last n - kLowerSplit rows, a fixed-size tail. 0: no split (a
+// run-time size, or too small to gain), every column in full.
+template <int kN>
+constexpr int kLowerSplit = kN == Eigen::Dynamic || kN < 4 ? 0 : kN / 2;
 // The same for a symmetric Y whose upper triangle is then mirrored from the
-// lower one: at a fixed size the columns from n/2 on are formed on their
-// lower part only (the split of sub_prod_self_lower); the block above it is
-// left as it was.
+// lower one; the block above the right columns' tails is left as it was.
 template <typename MatC, typename Vec, typename NzT, typename MatX, typename MatY>
 void diag_nz_col_product_plus_lower(const MatC& C, const Vec& d, const NzT* off, int cnt,
                                     const MatX& X, MatY& Y) {
   constexpr int kN = MatY::RowsAtCompileTime;
-  if constexpr (kN == Eigen::Dynamic || kN < 4) {
+  constexpr int kHalf = kLowerSplit<kN>;
+  if constexpr (kHalf == 0) {
     diag_nz_col_product_plus(C, d, off, cnt, X, Y);
   } else {
-    constexpr int kHalf = kN / 2, kRest = kN - kHalf;
+    constexpr int kRest = kN - kHalf;
     Y.template leftCols<kHalf>().noalias() =
         C.template leftCols<kHalf>() +
         X.template leftCols<kHalf>() * d.template head<kHalf>().asDiagonal();
@@ -282,10 +292,10 @@ bool chol_factor(Mat& A) {
   return true;
 }
 // X <- (L L')^{-1} X.
-template <typename MatL, typename MatX>
+template <bool ByColumns = false, typename MatL, typename MatX>
 void chol_solve(const MatL& L, MatX& X) {
-  chol_forward(L, X);
-  chol_backward(L, X);
+  chol_forward<ByColumns>(L, X);
+  chol_backward<ByColumns>(L, X);
 }
 // C += Xt Y for Xt of nx x nu (nu small) as nu column updates of length nx
 // per column of C, which vectorise.
@@ -295,18 +305,16 @@ void add_prod(MatC& C, const MatXt& Xt, const MatY& Y) {
     for (Eigen::Index l = 0; l < Xt.cols(); ++l) C.col(j) += Xt.col(l) * Y(l, j);
 }
 // The lower triangle of C -= Yt Yt' (Yt of nx x nu), for a symmetric C
-// whose upper triangle is then mirrored from it. At a fixed size the
-// columns from nx/2 on update only their lower part (a fixed-size tail);
-// at a run-time size every column is updated in full.
+// whose upper triangle is then mirrored from it (split at kLowerSplit).
 template <typename MatC, typename MatYt>
 void sub_prod_self_lower(MatC& C, const MatYt& Yt) {
   constexpr int kN = MatC::RowsAtCompileTime;
-  constexpr int kHalf = kN == Eigen::Dynamic ? 0 : kN / 2;
+  constexpr int kHalf = kLowerSplit<kN>;
   const Eigen::Index n = C.cols();
-  const Eigen::Index split = kN == Eigen::Dynamic ? n : kHalf;
+  const Eigen::Index split = kHalf == 0 ? n : kHalf;
   for (Eigen::Index j = 0; j < split; ++j)
     for (Eigen::Index l = 0; l < Yt.cols(); ++l) C.col(j) -= Yt.col(l) * Yt(j, l);
-  if constexpr (kN != Eigen::Dynamic) {
+  if constexpr (kHalf != 0) {
     for (Eigen::Index j = split; j < n; ++j)
       for (Eigen::Index l = 0; l < Yt.cols(); ++l)
         C.col(j).template tail<kN - kHalf>() -= Yt.col(l).template tail<kN - kHalf>() * Yt(j, l);
@@ -1136,7 +1144,7 @@ bool MpcQpSolver<NX, NU>::factorize(bool boosted) {
       // Re += (B'P) B and Ge += (B'P) A over the nonzeros of B and A.
       nz_col_product(bn, nb, P, PB_);
       BtP_ = PB_.transpose();
-      for (int t = 0; t < nb; ++t) Re_.col(bn[t].j) += bn[t].v * BtP_.col(bn[t].i);
+      nz_col_add(bn, nb, BtP_, Re_);
       diag_nz_col_product_plus(S_[k], ad, ao, no, BtP_, Ge_);
     } else {
       BtP_.noalias() = B_[k].transpose().lazyProduct(P);
@@ -1171,11 +1179,9 @@ bool MpcQpSolver<NX, NU>::factorize(bool boosted) {
       }
       // (Re^{-1} B'W)' by columns; G += (B'W)' (Re^{-1} B'W) as column updates.
       RBWT_ = WtB_;
-      chol_forward<true>(L, RBWT_);
-      chol_backward<true>(L, RBWT_);
+      chol_solve<true>(L, RBWT_);
       Mk_[k] = -RBWT_.transpose();
-      for (Eigen::Index j = 0; j < G_.cols(); ++j)
-        for (Eigen::Index l = 0; l < WtB_.cols(); ++l) G_.col(j) += WtB_.col(l) * RBWT_(j, l);
+      add_prod(G_, WtB_, RBWT_.transpose());
       if (k >= 1) {
         MatXX& Wt = Wk_[k];
         if (sp) {
