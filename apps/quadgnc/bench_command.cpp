@@ -2,6 +2,7 @@
 // the MPC solver over the standard problems (guidance/bench_suite.hpp).
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -42,6 +43,8 @@ void add_bench_command(CLI::App& app) {
                             {"iterations", r.iterations},
                             {"median_us", r.median_us},
                             {"p99_us", r.p99_us},
+                            {"floor_median_us", r.floor_median_us},
+                            {"floor_p99_us", r.floor_p99_us},
                             {"cold_median_us", r.cold_median_us},
                             {"warm_median_us", r.warm_median_us},
                             {"active_set_rows", r.active_set_rows},
@@ -53,15 +56,17 @@ void add_bench_command(CLI::App& app) {
       return;
     }
     std::cout << fmt::format(
-        "{:<26} {:>4} {:>5} {:>5} {:>10} {:>13} {:>4} {:>4} {:>9} {:>9} {:>9} {:>9} {:>9}\n",
+        "{:<26} {:>4} {:>5} {:>5} {:>10} {:>13} {:>4} {:>4} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}\n",
         "problem", "N", "vars", "cons", "status", "objective", "it", "as", "median_us", "p99_us",
-        "cold_us", "warm_us", "first_us");
+        "floor_p99", "cold_us", "warm_us", "first_us");
     for (const auto& r : results) {
       std::cout << fmt::format(
-          "{:<26} {:>4} {:>5} {:>5} {:>10} {:>13.6e} {:>4} {:>4} {:>9.1f} {:>9.1f} {:>9.1f} "
-          "{:>9.1f} {:>9.1f}\n",
+          "{:<26} {:>4} {:>5} {:>5} {:>10} {:>13.6e} {:>4} {:>4} {:>9.1f} {:>9.1f} {:>8.2f}x "
+          "{:>9.1f} {:>9.1f} {:>9.1f}\n",
           r.name, r.horizon, r.variables, r.constraints, r.status, r.objective, r.iterations,
-          r.active_set_rows, r.median_us, r.p99_us, r.cold_median_us, r.warm_median_us, r.first_us);
+          r.active_set_rows, r.median_us, r.p99_us,
+          r.floor_p99_us / std::max(r.floor_median_us, 1e-9), r.cold_median_us, r.warm_median_us,
+          r.first_us);
     }
   });
 }

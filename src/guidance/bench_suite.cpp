@@ -18,6 +18,38 @@ double quantile(std::vector<double> v, double q) {
   return v[std::min(idx, v.size() - 1)];
 }
 
+// The machine's timing floor: a dependent chain of multiply-adds that touches
+// no memory, allocates nothing and takes no branch that depends on data, so
+// every run executes the same instructions; any spread of its times is the
+// machine's (interrupts, the hypervisor, frequency), not the code's. The
+// count comes through a volatile read and the result leaves through a
+// volatile write, so the compiler can neither hoist the loop out of the
+// timing nor move it past the clock reads.
+volatile long floor_count = 0;
+volatile double floor_sink = 0.0;
+
+double timed_floor() {
+  const long n = floor_count;
+  double a = 1.0, b = 1.0000001;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (long i = 0; i < n; ++i) {
+    a = a * b + 1e-9;
+    b = b * 0.9999999 + 1e-7;
+  }
+  floor_sink = a + b;
+  return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Chain length whose run takes about target_us (median of 21 timed runs).
+long floor_count_for(double target_us) {
+  constexpr long kProbe = 20000;
+  floor_count = kProbe;
+  std::vector<double> t(21);
+  for (double& v : t) v = timed_floor();
+  const double per_link_us = std::max(quantile(t, 0.5), 1e-3) / kProbe;
+  return std::max(1L, std::lround(target_us / per_link_us));
+}
+
 double timed_solve(MpcGuidanceSolver& s, const MpcFormulation& f, bool warm) {
   const auto t0 = std::chrono::steady_clock::now();
   s.solve(f, warm);
@@ -73,11 +105,22 @@ std::vector<BenchResult> run_bench_suite(const BenchOptions& options) {
     r.polished = s.summary().polished;
     r.variables = s.num_variables();
     r.constraints = s.num_constraints();
-    std::vector<double> cold;
-    cold.reserve(options.cold_repeats);
-    for (int i = 0; i < options.cold_repeats; ++i) cold.push_back(timed_solve(s, f, false));
+    // The floor is sized to the median of a short pre-run and timed in turn
+    // with the cold solves, so that both see the same spells of the machine.
+    std::vector<double> cold, floor;
+    cold.reserve(std::max(options.cold_repeats, 11));
+    for (int i = 0; i < 11; ++i) cold.push_back(timed_solve(s, f, false));
+    floor_count = floor_count_for(quantile(cold, 0.5));
+    cold.clear();
+    floor.reserve(options.cold_repeats);
+    for (int i = 0; i < options.cold_repeats; ++i) {
+      cold.push_back(timed_solve(s, f, false));
+      floor.push_back(timed_floor());
+    }
     r.median_us = quantile(cold, 0.5);
     r.p99_us = quantile(cold, 0.99);
+    r.floor_median_us = quantile(floor, 0.5);
+    r.floor_p99_us = quantile(floor, 0.99);
     int solves = 0, failures = 0;
     r.cold_median_us =
         quantile(run(sp, options.solver, false, solves, failures, r.cold_mean_iterations), 0.5);

@@ -417,6 +417,8 @@ TEST(BenchSuite, ReportsEveryRequestedProblem) {
   EXPECT_EQ(r[0].variables, 10 * 12);
   EXPECT_GT(r[0].median_us, 0.0);
   EXPECT_GE(r[0].p99_us, r[0].median_us);
+  EXPECT_GT(r[0].floor_median_us, 0.0);
+  EXPECT_GE(r[0].floor_p99_us, r[0].floor_median_us);
   EXPECT_GT(r[0].first_us, 0.0);
   EXPECT_EQ(r[0].run_failures, 0);
 }

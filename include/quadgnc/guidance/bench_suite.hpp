@@ -9,6 +9,15 @@
 //                                  initial problem (load + solve, one core)
 //   first_us                       the first of those solves, with cold
 //                                  caches: not in median_us and p99_us
+//   floor_median_us, floor_p99_us  a fixed chain of arithmetic (no memory, no
+//                                  data-dependent branch) of about the solve's
+//                                  median length, timed in turn with those
+//                                  cold solves: the p99 / median that the
+//                                  machine alone gives a deterministic
+//                                  computation of that length (the solve's
+//                                  instruction count is the same on every
+//                                  repeat, so its spread beyond the floor's
+//                                  is the code's: caches, branches)
 //   cold_median_us                 median over the receding-horizon run, every
 //                                  solve cold
 //   warm_median_us                 median over the same run, every solve after
@@ -41,6 +50,8 @@ struct BenchResult {
   double first_us = 0.0;    ///< first solve after setup (cold caches), not in the statistics
   double median_us = 0.0;
   double p99_us = 0.0;
+  double floor_median_us = 0.0;  ///< fixed work of about median_us, timed in turn with the solves
+  double floor_p99_us = 0.0;
   double cold_median_us = 0.0;
   double warm_median_us = 0.0;
   int run_solves = 0;    ///< solves in the receding-horizon run
