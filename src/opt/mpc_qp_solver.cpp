@@ -510,6 +510,10 @@ void MpcQpSolver<NX, NU>::size_active_set() {
   as_b_.setZero(2 * nz);
   as_z_.setZero(nz);
   as_dz_.setZero(nz);
+  as_lo_.setZero(nz);
+  as_hi_.setZero(nz);
+  as_lo_row_.assign(static_cast<std::size_t>(nz), -1);
+  as_hi_row_.assign(static_cast<std::size_t>(nz), -1);
   as_zero_dyn_.setZero(Eigen::Index{dims_.horizon} * nx_);
   as_zero_prd_.setZero(Eigen::Index{dims_.horizon} * nx_);
   keep_x_.setZero(Eigen::Index{dims_.horizon + 1} * nx_);
@@ -1721,10 +1725,13 @@ void MpcQpSolver<NX, NU>::row_response(int r, Eigen::Ref<Eigen::VectorXd> v) {
   prd_.swap(as_zero_prd_);
   rterm_ = tx2_;
   g(i) = 0.0;
-  // Only the components that carry rows (as_cidx_) are kept.
+  // Only the components that carry rows (as_cidx_: the states first) are kept.
   const double sg = -B.sg(j);
   const int* c = as_cidx_.data();
-  for (int t = 0; t < as_nc_; ++t) v(t) = sg * (c[t] < ex ? dx_(c[t]) : du_(c[t] - ex));
+  const double* dx = dx_.data();
+  const double* du = du_.data() - ex;
+  for (int t = 0; t < as_ncx_; ++t) v(t) = sg * dx[c[t]];
+  for (int t = as_ncx_; t < as_nc_; ++t) v(t) = sg * du[c[t]];
 }
 
 template <int NX, int NU>
@@ -1749,7 +1756,10 @@ bool MpcQpSolver<NX, NU>::active_set_phase() {
   // only (the stacked (x, u) index of each in as_cidx_; the rows of one
   // component are adjacent in the compact lists): tbvp-thesis-N150 has rows
   // on 7 of its 12 components per stage.
-  int nc = 0;
+  // The rows that the equality-constrained optimum violates are counted on
+  // the way (tol as below).
+  const double tol = 0.1 * options_.tol_primal;
+  int nc = 0, ncx = 0, violated = 0;
   for (int r = 0; r < nr; ++r) {
     const HardRow h = hard_row(r);
     const int c = h.B.idx[h.j] + (h.is_x ? 0 : ex);
@@ -1757,12 +1767,16 @@ bool MpcQpSolver<NX, NU>::active_set_phase() {
       as_cidx_[nc] = c;
       as_z_(nc) = value_after_step(h);
       ++nc;
+      if (h.is_x) ncx = nc;
     }
     as_comp_[r] = nc - 1;
-    as_sg_(r) = h.B.sg(h.j);
-    as_b_(r) = h.B.b(h.j);
+    const double sg = h.B.sg(h.j), b = h.B.b(h.j);
+    as_sg_(r) = sg;
+    as_b_(r) = b;
+    violated += sg * (as_z_(nc - 1) - b) < -tol ? 1 : 0;
   }
   as_nc_ = nc;
+  as_ncx_ = ncx;
   auto z = as_z_.head(nc);
   gx_.head(ex).setZero();
   gu_.head(eu).setZero();
@@ -1775,22 +1789,38 @@ bool MpcQpSolver<NX, NU>::active_set_phase() {
   auto slack = [=](int r) { return sg_of[r] * (zp[comp_of[r]] - b_of[r]); };
   // Most violated row beyond tol (-1: none). The point stays finite (checked
   // at the start and on every response), so the scan needs no NaN test.
-  const double tol = 0.1 * options_.tol_primal;
+  // A component's violation is the larger of lo - z and z - hi (the rows'
+  // slacks negated, exactly); the largest is found by a vectorised max and
+  // its first component by a second pass (tracking-figure8-N30: the scan
+  // over the rows, one gather each, was 9 % of the solve).
+  const double* lo = as_lo_.data();
+  const double* hi = as_hi_.data();
   auto most_violated = [&] {
-    int arg = -1;
-    double tmin = -tol;
-    for (int r = 0; r < nr; ++r) {
-      const double t = slack(r);
-      if (t < tmin) tmin = t, arg = r;
+    const auto zc = as_z_.head(nc);
+    const double worst = (as_lo_.head(nc) - zc).cwiseMax(zc - as_hi_.head(nc)).maxCoeff();
+    if (!(worst > tol)) return -1;
+    for (int c = 0; c < nc; ++c) {
+      const double below = lo[c] - zp[c], above = zp[c] - hi[c];
+      if (std::max(below, above) >= worst) return below >= above ? as_lo_row_[c] : as_hi_row_[c];
     }
-    return arg;
+    return -1;  // not reached (max is exact); the caller's bound check would catch it
   };
   if (!z.allFinite()) return false;
   // An optimum that violates many rows has many active ones: the iteration
   // is then cheaper than one solve per row.
-  int violated = 0;
-  for (int r = 0; r < nr; ++r) violated += slack(r) < -tol ? 1 : 0;
   if (2 * violated > limit) return false;
+  // Per component the tightest bound on each side and its row: the first of
+  // equally tight rows, as a scan over the rows would find.
+  as_lo_.head(nc).setConstant(-kInf);
+  as_hi_.head(nc).setConstant(kInf);
+  for (int r = 0; r < nr; ++r) {
+    const int c = comp_of[r];
+    const double b = b_of[r];
+    if (sg_of[r] > 0.0 ? b > as_lo_(c) : b < as_hi_(c)) {
+      (sg_of[r] > 0.0 ? as_lo_(c) : as_hi_(c)) = b;
+      (sg_of[r] > 0.0 ? as_lo_row_ : as_hi_row_)[c] = r;
+    }
+  }
   int m = 0, pending = most_violated();
   double lam_p = 0.0;
   bool entering = pending >= 0;  // the pending row's response is still to be formed

@@ -656,7 +656,13 @@ class MpcQpSolver {
   std::vector<int> as_comp_;      // per hard row: index of its component among as_cidx_
   std::vector<int> as_cidx_;      // components that carry rows (stacked (x, u) index)
   int as_nc_ = 0;                 // how many
+  int as_ncx_ = 0;                // of which states (they come first)
   Eigen::VectorXd as_sg_, as_b_;  // per hard row: sign and bound
+  // Per component: the tightest lower and upper bound of its rows (-inf,
+  // +inf: none) and the row that carries each (-1: none), so that the scan
+  // for the most violated row runs over contiguous vectors.
+  Eigen::VectorXd as_lo_, as_hi_;
+  std::vector<int> as_lo_row_, as_hi_row_;
   Eigen::VectorXd as_lam_, as_y_, as_w_, as_z_, as_dz_;
   Eigen::VectorXd as_zero_dyn_, as_zero_prd_;  // the homogeneous data of row_response
   // The iterate that a warm request's check overwrites (put back if it fails).
