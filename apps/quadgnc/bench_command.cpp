@@ -49,6 +49,7 @@ void add_bench_command(CLI::App& app) {
                             {"warm_median_us", r.warm_median_us},
                             {"active_set_rows", r.active_set_rows},
                             {"polished", r.polished},
+                            {"reused_factorization", r.reused_factorization},
                             {"first_us", r.first_us},
                             {"warm_mean_iterations", r.warm_mean_iterations}});
       }

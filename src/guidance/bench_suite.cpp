@@ -117,6 +117,7 @@ std::vector<BenchResult> run_bench_suite(const BenchOptions& options) {
       cold.push_back(timed_solve(s, f, false));
       floor.push_back(timed_floor());
     }
+    r.reused_factorization = s.summary().reused_factorization;
     r.median_us = quantile(cold, 0.5);
     r.p99_us = quantile(cold, 0.99);
     r.floor_median_us = quantile(floor, 0.5);

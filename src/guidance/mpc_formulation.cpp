@@ -354,6 +354,7 @@ const opt::MpcQpSummary& MpcGuidanceSolver::solve(const MpcFormulation& f, bool 
     summary_.status = opt::SolveStatus::kSolved;
     summary_.primal_residual = summary_.dual_residual = summary_.gap = 0.0;
     summary_.unconstrained_optimum = true;
+    summary_.reused_factorization = true;
     for (auto& s : impl_->axis) {
       const auto& a = s.solve(shift);
       if (a.status != opt::SolveStatus::kSolved && summary_.status == opt::SolveStatus::kSolved)
@@ -373,6 +374,7 @@ const opt::MpcQpSummary& MpcGuidanceSolver::solve(const MpcFormulation& f, bool 
       summary_.active_set_steps += a.active_set_steps;
       summary_.polished = summary_.polished || a.polished;
       summary_.polish_tries += a.polish_tries;
+      summary_.reused_factorization = summary_.reused_factorization && a.reused_factorization;
     }
   } else {
     summary_ = impl_->coupled.solve(shift);

@@ -19,8 +19,10 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <type_traits>
 #ifdef QUADGNC_OPT_TRACE
 #include <cstdio>
+#include <cstring>
 #endif
 
 #include "quadgnc/error.hpp"
@@ -53,6 +55,15 @@ void lower_tsolve(const MatL& L, int m, Eigen::VectorXd& y) {
     const int rest = m - a - 1;
     y(a) = (y(a) - L.col(a).segment(a + 1, rest).dot(y.segment(a + 1, rest))) / L(a, a);
   }
+}
+// The same stored bytes (equal values; a -0.0 for a 0.0 counts as a change,
+// which only costs a factorisation). Both are plain contiguous matrices.
+template <typename M1, typename M2>
+bool same_bytes(const M1& a, const M2& b) {
+  static_assert(std::is_same_v<typename M1::Scalar, double> &&
+                std::is_same_v<typename M2::Scalar, double>);
+  return a.size() == b.size() &&
+         std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())) == 0;
 }
 // steady_clock now, in us (the active-set phase's time budget).
 double steady_us() {
@@ -155,6 +166,7 @@ std::string MpcQpSummary::BriefReport() const {
      << (warm_started ? " (warm)" : " (cold)");
   if (active_set_rows > 0) os << ", active-set phase: " << active_set_rows << " rows";
   if (polished) os << ", crossover";
+  if (reused_factorization) os << ", reused factorisation";
   return os.str();
 }
 
@@ -457,6 +469,16 @@ void MpcQpSolver<NX, NU>::setup(const MpcQpDims& dims, const MpcQpOptions& optio
   Gf_ = MatXX::Zero(nx_, nx_);
   G_llt_.compute(MatXX::Identity(nx_, nx_));
   fold_ = 0;
+  eq_factor_ = EqFactor::kNone;
+  eq_P_ = P_;
+  eq_Wk_ = Wk_;
+  eq_K_ = K_;
+  eq_Mk_ = Mk_;
+  eq_Re_L_ = Re_L_;
+  eq_G_ = G_;
+  eq_Gf_ = Gf_;
+  eq_G_llt_.compute(MatXX::Identity(nx_, nx_));
+  eq_fold_ = 0;
   fold_dnu0_ = StateVec::Zero(nx_);
   nu_rhs_ = StateVec::Zero(nx_);
   AtP_ = MatXX::Zero(nx_, nx_);
@@ -492,6 +514,7 @@ template <int NX, int NU>
 void MpcQpSolver<NX, NU>::set_options(const MpcQpOptions& options) {
   options.check();
   options_ = options;
+  data_changed();
   if (options_.active_set_limit > as_cap_) size_active_set();
 }
 
@@ -526,6 +549,7 @@ template <int NX, int NU>
 void MpcQpSolver<NX, NU>::set_horizon(int n_active) {
   if (n_active < 1 || n_active > dims_.horizon)
     throw InputError("horizon", "must be in [1, setup horizon]");
+  if (n_active != n_) data_changed();
   n_ = n_active;
 }
 
@@ -543,6 +567,8 @@ void MpcQpSolver<NX, NU>::set_dynamics(int k, const MatXX& A, const MatXU& B, co
   if (B.rows() != nx_ || B.cols() != nu_ || !all_finite(B))
     throw InputError(stage_field("B", k), "must be finite, nx x nu");
   if (c.size() != nx_ || !all_finite(c)) throw InputError(stage_field("c", k), "must be finite");
+  if (eq_factor_ != EqFactor::kNone && !(same_bytes(A_[k], A) && same_bytes(B_[k], B)))
+    data_changed();
   A_[k] = A;
   B_[k] = B;
   // Record the nonzeros; the sparse products pay off below half density.
@@ -582,6 +608,11 @@ void MpcQpSolver<NX, NU>::set_cost(int k, const MatXX& Q, const MatUU& R, const 
     throw InputError(stage_field("R", k), "must be finite, nu x nu");
   if (S.rows() != nu_ || S.cols() != nx_ || !all_finite(S))
     throw InputError(stage_field("S", k), "must be finite, nu x nx");
+  // A symmetric Q or R is stored as given (0.5 (Q + Q') = Q exactly); an
+  // asymmetric one never compares equal and always counts as changed.
+  if (eq_factor_ != EqFactor::kNone &&
+      !(same_bytes(Q_[k], Q) && same_bytes(R_[k], R) && same_bytes(S_[k], S)))
+    data_changed();
   Q_[k] = 0.5 * (Q + Q.transpose());
   R_[k] = 0.5 * (R + R.transpose());
   S_[k] = S;
@@ -665,6 +696,7 @@ template <int NX, int NU>
 void MpcQpSolver<NX, NU>::set_terminal_constraint(const MatTX& C, const VecT& d) {
   if (C.rows() != nt_ || C.cols() != nx_ || !all_finite(C))
     throw InputError("terminal.C", "must be finite, n_terminal x nx");
+  if (eq_factor_ != EqFactor::kNone && C_.topRows(nt_) != C) data_changed();
   C_.topRows(nt_) = C;
   set_terminal_target(d);
 }
@@ -1124,7 +1156,50 @@ void MpcQpSolver<NX, NU>::barrier_terms(bool corrector, double sigma_mu) {
 
 // ---- Riccati factorisation ------------------------------------------------------
 template <int NX, int NU>
+void MpcQpSolver<NX, NU>::swap_equality_factor() {
+  // The per-stage factors change places (the vectors' buffers: no copy);
+  // the Schur complement is copied, since the kept one must stay whole.
+  P_.swap(eq_P_);
+  Wk_.swap(eq_Wk_);
+  K_.swap(eq_K_);
+  Mk_.swap(eq_Mk_);
+  Re_L_.swap(eq_Re_L_);
+}
+
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::keep_equality_factor() {
+  if (eq_factor_ != EqFactor::kWorking) return;
+  swap_equality_factor();
+  eq_G_ = G_;
+  eq_Gf_ = Gf_;
+  eq_G_llt_ = G_llt_;
+  eq_fold_ = fold_;
+  eq_factor_ = EqFactor::kKept;
+}
+
+template <int NX, int NU>
+bool MpcQpSolver<NX, NU>::equality_factorization() {
+  // The caller has set D = 0 on every row (bx_.D, bu_.D).
+  if (eq_factor_ == EqFactor::kKept) {
+    swap_equality_factor();
+    G_ = eq_G_;
+    Gf_ = eq_Gf_;
+    G_llt_ = eq_G_llt_;
+    fold_ = eq_fold_;
+    eq_factor_ = EqFactor::kWorking;
+  }
+  if (eq_factor_ == EqFactor::kWorking) {
+    summary_.reused_factorization = true;
+    return true;
+  }
+  if (!factorize_robust()) return false;
+  eq_factor_ = EqFactor::kWorking;
+  return true;
+}
+
+template <int NX, int NU>
 bool MpcQpSolver<NX, NU>::factorize(bool boosted) {
+  keep_equality_factor();
   work_ += kFactorizeWork;
   P_[n_] = Q_[n_];
   P_[n_].diagonal() += seg_x(bx_.D, n_);
@@ -1633,7 +1708,7 @@ bool MpcQpSolver<NX, NU>::unconstrained_optimum() {
   if (nt_ > 0) rterm_ = d_;
   bx_.D.head(ex).setZero();
   bu_.D.head(eu).setZero();
-  if (!factorize_robust()) return false;
+  if (!equality_factorization()) return false;
   // y + dy inside every finite side of the flat range [begin, end), the rows
   // that the presolve would leave out included (a NaN fails too).
   // (With rows fixed by the active-set phase, to tol: they sit on a bound.)

@@ -718,6 +718,94 @@ TEST(MpcQp, AFailedWarmCheckStillWarmStarts) {
   expect_kkt(p, s, 1e-7);
 }
 
+// The cold check's equality-constrained factorisation is reused while A_k,
+// B_k, Q_k, R_k, S_k, C, the horizon and the options stay the same. Each
+// change (one entry of one stage, set through the public setters) must make
+// the next solve factorise anew and give exactly what a fresh solver gives
+// on the changed data; setting the same data again must keep the reuse and
+// the solution. Both paths after the check are covered: the check solves
+// the problem (every bound idle) and the check fails into the iteration.
+namespace {
+void set_data(const Mpc& p, MpcQpSolverX& s) {
+  for (int k = 0; k < p.N; ++k) s.set_dynamics(k, p.A[k], p.B[k], p.c[k]);
+  for (int k = 0; k <= p.N; ++k) s.set_cost(k, p.Q[k], p.R[k], p.S[k], p.q[k], p.r[k]);
+  if (p.nt > 0) s.set_terminal_constraint(p.C, p.d);
+}
+// (Inputs of the active horizon: the stages beyond it hold what an earlier
+// solve left there.)
+void expect_same_solution(int horizon, const MpcQpSolverX& a, const MpcQpSolverX& b,
+                          const char* what) {
+  ASSERT_EQ(a.summary().status, b.summary().status) << what;
+  EXPECT_EQ(a.summary().objective, b.summary().objective) << what;
+  for (int k = 0; k < horizon; ++k)
+    EXPECT_EQ((VectorXd(a.input(k)) - VectorXd(b.input(k))).lpNorm<Eigen::Infinity>(), 0.0)
+        << what << " stage " << k;
+}
+}  // namespace
+
+TEST(MpcQp, ReusedFactorizationFollowsTheData) {
+  enum Change { kSame, kA, kB, kQ, kR, kS, kC, kHorizon, kOptions };
+  const char* names[] = {"same data", "A", "B", "Q", "R", "S", "C", "horizon", "options"};
+  for (const double margin : {0.05, -0.05}) {
+    for (int change = kSame; change <= kOptions; ++change) {
+      Mpc p = boxed_around_unconstrained(12, 4, 2, 2, 303, margin);
+      MpcQpSolverX s;
+      load(p, s);
+      ASSERT_EQ(s.solve().status, SolveStatus::kSolved);
+      EXPECT_FALSE(s.summary().reused_factorization);
+      ASSERT_EQ(s.solve().status, SolveStatus::kSolved);
+      EXPECT_TRUE(s.summary().reused_factorization);
+      EXPECT_EQ(s.summary().unconstrained_optimum, margin > 0.0);
+      MpcQpOptions opt;
+      int horizon = p.N;
+      switch (change) {
+        case kA:
+          p.A[5](1, 2) += 1e-3;
+          break;
+        case kB:
+          p.B[7](0, 1) -= 1e-3;
+          break;
+        case kQ:
+          p.Q[4](2, 2) += 1e-3;
+          break;
+        case kR:
+          p.R[3](1, 1) += 1e-3;
+          break;
+        case kS:
+          p.S[6](0, 3) += 1e-3;
+          break;
+        case kC:
+          p.C(1, 0) += 1e-3;
+          break;
+        case kHorizon:
+          horizon = p.N - 1;
+          break;
+        case kOptions:
+          opt.regularization = 2e-11;
+          break;
+        default:
+          break;
+      }
+      set_data(p, s);
+      s.set_horizon(horizon);
+      if (change == kOptions) s.set_options(opt);
+      s.solve();
+      EXPECT_EQ(s.summary().reused_factorization, change == kSame) << names[change];
+      MpcQpSolverX fresh;
+      load(p, fresh, opt);
+      fresh.set_horizon(horizon);
+      fresh.solve();
+      expect_same_solution(horizon, s, fresh, names[change]);
+      if (change != kHorizon && s.summary().IsSolutionUsable()) expect_kkt(p, s, 1e-7);
+      // The same data again: reused, same answer.
+      set_data(p, s);
+      s.solve();
+      EXPECT_TRUE(s.summary().reused_factorization) << names[change];
+      expect_same_solution(horizon, s, fresh, names[change]);
+    }
+  }
+}
+
 TEST(MpcQp, ActiveSetSolvesAllocateNothing) {
   // Cold, warm (warm_check may take the check) and with a shorter horizon,
   // on a problem that the active-set phase solves.

@@ -8,7 +8,11 @@
 //   median_us, p99_us              over `cold_repeats` cold solves of the
 //                                  initial problem (load + solve, one core)
 //   first_us                       the first of those solves, with cold
-//                                  caches: not in median_us and p99_us
+//                                  caches and the equality-constrained
+//                                  factorisation still to form: not in
+//                                  median_us and p99_us (cold there: no warm
+//                                  start, that factorisation reused, as in a
+//                                  time-invariant receding-horizon loop)
 //   floor_median_us, floor_p99_us  a fixed chain of arithmetic (no memory, no
 //                                  data-dependent branch) of about the solve's
 //                                  median length, timed in turn with those
@@ -47,7 +51,10 @@ struct BenchResult {
   int iterations = 0;
   int active_set_rows = 0;  ///< rows the first solve's active-set phase fixed (0: none / not used)
   bool polished = false;    ///< the first solve ended in the crossover (MpcQpOptions::polish)
-  double first_us = 0.0;    ///< first solve after setup (cold caches), not in the statistics
+  /// The timed cold solves reused the equality-constrained factorisation of
+  /// the first (opt::MpcQpSummary::reused_factorization): first_us paid it.
+  bool reused_factorization = false;
+  double first_us = 0.0;  ///< first solve after setup (cold caches), not in the statistics
   double median_us = 0.0;
   double p99_us = 0.0;
   double floor_median_us = 0.0;  ///< fixed work of about median_us, timed in turn with the solves

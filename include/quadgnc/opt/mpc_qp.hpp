@@ -283,6 +283,10 @@ struct MpcQpSummary {
   /// Stage s from which the last Newton step carried the terminal rows (the
   /// tail s..N, MpcQpOptions::fold_terminal); 0 = the whole horizon.
   int terminal_fold_stage = 0;
+  /// The cold check reused the equality-constrained factorisation of an
+  /// earlier solve: it depends on A_k, B_k, Q_k, R_k, S_k, C, the horizon
+  /// and the options only, and none of them changed since.
+  bool reused_factorization = false;
 
   [[nodiscard]] bool IsSolutionUsable() const noexcept {
     return status == SolveStatus::kSolved || status == SolveStatus::kSolvedInaccurate;
@@ -509,6 +513,16 @@ class MpcQpSolver {
   void barrier_terms(bool corrector, double sigma_mu);
   bool factorize(bool boosted);  // boosted: regularisation relative to the diagonal
   bool factorize_robust();
+  // The equality-constrained factorisation (no barrier terms) of the cold
+  // check, reused while the data it depends on stay the same: an LTI
+  // receding-horizon loop factorises it once (as OSQP and TinyMPC keep
+  // theirs from setup). kWorking: it is the one in P_, K_, ...; kKept: it
+  // was moved aside (the eq_ members) before another factorisation.
+  enum class EqFactor { kNone, kWorking, kKept };
+  bool equality_factorization();  // false: not positive definite
+  void keep_equality_factor();    // on entry of factorize()
+  void swap_equality_factor();
+  void data_changed() { eq_factor_ = EqFactor::kNone; }
   // What one Newton solve with the current factorisation has to produce.
   struct NewtonSolve {
     // With the terminal rows folded, refine their multiplier only to
@@ -637,6 +651,14 @@ class MpcQpSolver {
   // of the tail from dx_s = 0.
   int fold_ = 0;
   StateVec fold_dnu0_;
+  // The kept equality-constrained factorisation (EqFactor).
+  EqFactor eq_factor_ = EqFactor::kNone;
+  std::vector<MatXX> eq_P_, eq_Wk_;
+  std::vector<MatUX> eq_K_, eq_Mk_;
+  std::vector<MatUU> eq_Re_L_;
+  MatXX eq_G_, eq_Gf_;
+  Eigen::LLT<MatXX> eq_G_llt_;
+  int eq_fold_ = 0;
   StateVec nu_rhs_;
   // temporaries
   MatXX AtP_;
