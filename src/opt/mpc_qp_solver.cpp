@@ -19,6 +19,7 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <tuple>
 #include <type_traits>
 #ifdef QUADGNC_OPT_TRACE
 #include <cstdio>
@@ -1170,10 +1171,7 @@ template <int NX, int NU>
 void MpcQpSolver<NX, NU>::keep_equality_factor() {
   if (eq_factor_ != EqFactor::kWorking) return;
   swap_equality_factor();
-  eq_G_ = G_;
-  eq_Gf_ = Gf_;
-  eq_G_llt_ = G_llt_;
-  eq_fold_ = fold_;
+  std::tie(eq_G_, eq_Gf_, eq_G_llt_, eq_fold_) = std::tie(G_, Gf_, G_llt_, fold_);
   eq_factor_ = EqFactor::kKept;
 }
 
@@ -1182,10 +1180,7 @@ bool MpcQpSolver<NX, NU>::equality_factorization() {
   // The caller has set D = 0 on every row (bx_.D, bu_.D).
   if (eq_factor_ == EqFactor::kKept) {
     swap_equality_factor();
-    G_ = eq_G_;
-    Gf_ = eq_Gf_;
-    G_llt_ = eq_G_llt_;
-    fold_ = eq_fold_;
+    std::tie(G_, Gf_, G_llt_, fold_) = std::tie(eq_G_, eq_Gf_, eq_G_llt_, eq_fold_);
     eq_factor_ = EqFactor::kWorking;
   }
   if (eq_factor_ == EqFactor::kWorking) {
