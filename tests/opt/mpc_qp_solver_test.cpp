@@ -797,9 +797,14 @@ TEST(MpcQp, ReusedFactorizationFollowsTheData) {
       fresh.solve();
       expect_same_solution(horizon, s, fresh, names[change]);
       if (change != kHorizon && s.summary().IsSolutionUsable()) expect_kkt(p, s, 1e-7);
-      // The same data again: reused, same answer.
-      set_data(p, s);
-      s.solve();
+      // The same data again: reused (put back from where the iteration moved
+      // it, when the check handed over), same answer, no allocation.
+      {
+        quadgnc::test::AllocationScope scope;
+        set_data(p, s);
+        s.solve();
+        EXPECT_EQ(scope.count(), 0u) << names[change];
+      }
       EXPECT_TRUE(s.summary().reused_factorization) << names[change];
       expect_same_solution(horizon, s, fresh, names[change]);
     }
