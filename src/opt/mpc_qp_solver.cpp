@@ -17,13 +17,13 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <sstream>
 #include <tuple>
 #include <type_traits>
 #ifdef QUADGNC_OPT_TRACE
 #include <cstdio>
-#include <cstring>
 #endif
 
 #include "quadgnc/error.hpp"
