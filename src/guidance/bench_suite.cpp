@@ -107,9 +107,10 @@ std::vector<BenchResult> run_bench_suite(const BenchOptions& options) {
     r.constraints = s.num_constraints();
     // The floor is sized to the median of a short pre-run and timed in turn
     // with the cold solves, so that both see the same spells of the machine.
+    constexpr int kPreRun = 11;
     std::vector<double> cold, floor;
-    cold.reserve(std::max(options.cold_repeats, 11));
-    for (int i = 0; i < 11; ++i) cold.push_back(timed_solve(s, f, false));
+    cold.reserve(std::max(options.cold_repeats, kPreRun));
+    for (int i = 0; i < kPreRun; ++i) cold.push_back(timed_solve(s, f, false));
     floor_count = floor_count_for(quantile(cold, 0.5));
     cold.clear();
     floor.reserve(options.cold_repeats);

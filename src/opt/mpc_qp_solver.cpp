@@ -1829,6 +1829,13 @@ bool MpcQpSolver<NX, NU>::active_set_phase() {
   // The rows that the equality-constrained optimum violates are counted on
   // the way (tol as below).
   const double tol = 0.1 * options_.tol_primal;
+  const int* comp_of = as_comp_.data();
+  const double* sg_of = as_sg_.data();
+  const double* b_of = as_b_.data();
+  const double* zp = as_z_.data();
+  auto comp = [comp_of](int r) { return comp_of[r]; };
+  auto sign = [sg_of](int r) { return sg_of[r]; };
+  auto slack = [=](int r) { return sg_of[r] * (zp[comp_of[r]] - b_of[r]); };
   int nc = 0, ncx = 0, violated = 0;
   for (int r = 0; r < nr; ++r) {
     const HardRow h = hard_row(r);
@@ -1840,23 +1847,15 @@ bool MpcQpSolver<NX, NU>::active_set_phase() {
       if (h.is_x) ncx = nc;
     }
     as_comp_[r] = nc - 1;
-    const double sg = h.B.sg(h.j), b = h.B.b(h.j);
-    as_sg_(r) = sg;
-    as_b_(r) = b;
-    violated += sg * (as_z_(nc - 1) - b) < -tol ? 1 : 0;
+    as_sg_(r) = h.B.sg(h.j);
+    as_b_(r) = h.B.b(h.j);
+    violated += slack(r) < -tol ? 1 : 0;
   }
   as_nc_ = nc;
   as_ncx_ = ncx;
   auto z = as_z_.head(nc);
   gx_.head(ex).setZero();
   gu_.head(eu).setZero();
-  const int* comp_of = as_comp_.data();
-  const double* sg_of = as_sg_.data();
-  const double* b_of = as_b_.data();
-  const double* zp = as_z_.data();
-  auto comp = [comp_of](int r) { return comp_of[r]; };
-  auto sign = [sg_of](int r) { return sg_of[r]; };
-  auto slack = [=](int r) { return sg_of[r] * (zp[comp_of[r]] - b_of[r]); };
   // Most violated row beyond tol (-1: none). The point stays finite (checked
   // at the start and on every response), so the scan needs no NaN test.
   // A component's violation is the larger of lo - z and z - hi (the rows'

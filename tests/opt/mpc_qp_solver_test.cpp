@@ -115,19 +115,24 @@ Mpc random_mpc(int N, int nx, int nu, int nt, unsigned seed, bool bounds, bool s
   return p;
 }
 
+// The data that the equality-constrained factorisation depends on (the
+// matrices, with their linear terms and the terminal target).
+template <class Solver>
+void set_data(const Mpc& p, Solver& s) {
+  for (int k = 0; k < p.N; ++k) s.set_dynamics(k, p.A[k], p.B[k], p.c[k]);
+  for (int k = 0; k <= p.N; ++k) s.set_cost(k, p.Q[k], p.R[k], p.S[k], p.q[k], p.r[k]);
+  if (p.nt > 0) s.set_terminal_constraint(p.C, p.d);
+}
+
 template <class Solver>
 void load(const Mpc& p, Solver& s, const MpcQpOptions& opt = {}) {
   s.setup({.horizon = p.N, .nx = p.nx, .nu = p.nu, .n_terminal = p.nt}, opt);
-  for (int k = 0; k < p.N; ++k) {
-    s.set_dynamics(k, p.A[k], p.B[k], p.c[k]);
-    s.set_input_bounds(k, p.ulb[k], p.uub[k]);
-  }
+  set_data(p, s);
+  for (int k = 0; k < p.N; ++k) s.set_input_bounds(k, p.ulb[k], p.uub[k]);
   for (int k = 0; k <= p.N; ++k) {
-    s.set_cost(k, p.Q[k], p.R[k], p.S[k], p.q[k], p.r[k]);
     s.set_state_bounds(k, p.xlb[k], p.xub[k]);
     s.set_soft_state_weights(k, p.w[k]);
   }
-  if (p.nt > 0) s.set_terminal_constraint(p.C, p.d);
   s.set_initial_state(p.x0);
 }
 
@@ -726,11 +731,6 @@ TEST(MpcQp, AFailedWarmCheckStillWarmStarts) {
 // the solution. Both paths after the check are covered: the check solves
 // the problem (every bound idle) and the check fails into the iteration.
 namespace {
-void set_data(const Mpc& p, MpcQpSolverX& s) {
-  for (int k = 0; k < p.N; ++k) s.set_dynamics(k, p.A[k], p.B[k], p.c[k]);
-  for (int k = 0; k <= p.N; ++k) s.set_cost(k, p.Q[k], p.R[k], p.S[k], p.q[k], p.r[k]);
-  if (p.nt > 0) s.set_terminal_constraint(p.C, p.d);
-}
 // (Inputs of the active horizon: the stages beyond it hold what an earlier
 // solve left there.)
 void expect_same_solution(int horizon, const MpcQpSolverX& a, const MpcQpSolverX& b,

@@ -685,8 +685,9 @@ class MpcQpSolver {
   int as_ncx_ = 0;                // of which states (they come first)
   Eigen::VectorXd as_sg_, as_b_;  // per hard row: sign and bound
   // Per component: the tightest lower and upper bound of its rows (-inf,
-  // +inf: none) and the row that carries each (-1: none), so that the scan
-  // for the most violated row runs over contiguous vectors.
+  // +inf: none) and the row that carries each (read only where that bound
+  // is finite), so that the scan for the most violated row runs over
+  // contiguous vectors.
   Eigen::VectorXd as_lo_, as_hi_;
   std::vector<int> as_lo_row_, as_hi_row_;
   Eigen::VectorXd as_lam_, as_y_, as_w_, as_z_, as_dz_;
