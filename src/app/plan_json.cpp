@@ -82,6 +82,10 @@ nlohmann::json mpc_plan_json(const flight::FlightConfig& config) {
   const bool usable = summary.IsSolutionUsable();
   j["objective"] = usable ? nlohmann::json(solver.objective()) : nlohmann::json(nullptr);
   j["a0"] = vec(step.a_cmd_local);
+  j["a_cmd"] = vec(step.a_cmd_local);
+  j["plan_a0"] = usable ? vec(solver.acceleration(0)) : nlohmann::json(nullptr);
+  j["fallback_reason"] = std::string(step.fallback_reason);
+  j["fallback_action"] = std::string(step.fallback_action);
   nlohmann::json acc = nlohmann::json::array(), pos = nlohmann::json::array(),
                  vel = nlohmann::json::array();
   double max_tilt_deg = 0.0;

@@ -418,6 +418,14 @@ int MpcGuidanceSolver::num_variables() const {
   return impl_->coupled.num_variables();
 }
 
+const opt::MpcQpSolver<9, 3>& MpcGuidanceSolver::coupled_qp() const noexcept {
+  return impl_->coupled;
+}
+
+const opt::MpcQpSolver<3, 1>& MpcGuidanceSolver::axis_qp(int i) const noexcept {
+  return impl_->axis[static_cast<std::size_t>(i)];
+}
+
 int MpcGuidanceSolver::num_constraints() const {
   if (separable_) {
     int n = 0;

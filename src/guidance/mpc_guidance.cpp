@@ -10,7 +10,12 @@ namespace {
 
 constexpr double kTimeEps = 1e-9;
 
-bool usable(const opt::MpcQpSummary& s) { return s.status == opt::SolveStatus::kSolved; }
+// A plan is flown when the solver solved it to its tolerances, or stopped
+// at a limit with every residual within 1e3 times them (kSolvedInaccurate:
+// bounds and dynamics met to 1e-6, the objective within 1e3 times the gap
+// test): far closer to the optimum than any fallback, and flagged as such
+// (GuidanceStatus::kPlannedInaccurate).
+bool usable(const opt::MpcQpSummary& s) { return s.IsSolutionUsable(); }
 
 bool infeasible(const opt::MpcQpSummary& s) {
   return s.status == opt::SolveStatus::kPrimalInfeasible;
@@ -198,6 +203,10 @@ GuidanceStep MpcGuidance::update(const GuidanceInput& in) {
     braking_ = false;
     keep_plan();
     a_k_ = plan_a_.front();
+    if (step.status == GuidanceStatus::kPlanned &&
+        solver_.summary().status == opt::SolveStatus::kSolvedInaccurate) {
+      step.status = GuidanceStatus::kPlannedInaccurate;
+    }
   } else {
     step.fallback_reason = step.infeasible ? std::string_view("infeasible")
                            : step.solved   ? step.solver_status

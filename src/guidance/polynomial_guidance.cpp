@@ -13,6 +13,8 @@ const char* to_string(GuidanceStatus s) noexcept {
       return "holding";
     case GuidanceStatus::kPlanned:
       return "planned";
+    case GuidanceStatus::kPlannedInaccurate:
+      return "planned_inaccurate";
     case GuidanceStatus::kFollowing:
       return "following";
     case GuidanceStatus::kHorizonGrown:

@@ -1640,14 +1640,17 @@ void MpcQpSolver<NX, NU>::newton_initial_point() {
   solve_newton({});
   recover_bound_steps(false, 0.0);
   take_primal_step(1.0);
-  // Each hard row keeps its new slack and multiplier, floored per row (a
-  // global Mehrotra shift lets one row that the step violates inflate every
-  // row: measured 16 iterations on tbvp-thesis-N150 against 14 per row).
-  const double fl = summary_.warm_started ? options_.warm_floor : options_.projection_floor;
+  // Each hard row keeps its new slack and multiplier, floored per row at
+  // the fixed floor, and on a cold start also at the scale-aware shift of
+  // the whole point (start_shift: Mehrotra's, for a first point far outside
+  // its bounds).
+  const bool warm = summary_.warm_started;
+  const double fl = warm ? options_.warm_floor : options_.projection_floor;
+  const StartShift shift = warm || !options_.scaled_start ? StartShift{} : start_shift();
   for (Boxes* B : {&bx_, &bu_}) {
     for (int j = 0; j < B->nh; ++j) {
-      B->t(j) = std::max(B->t(j) + B->dt(j), slack_floor(fl, B->wd(j)));
-      B->l(j) = std::max(B->l(j) + B->dl(j), fl);
+      B->t(j) = std::max({B->t(j) + B->dt(j), slack_floor(fl, B->wd(j)), shift.slack});
+      B->l(j) = std::max({B->l(j) + B->dl(j), fl, shift.multiplier});
     }
   }
   if (summary_.warm_started || !options_.center_projection) return;
@@ -1669,6 +1672,38 @@ void MpcQpSolver<NX, NU>::newton_initial_point() {
   for (Boxes* B : {&bx_, &bu_})
     for (int j = 0; j < B->nh; ++j)
       if (B->t(j) * B->l(j) < mu_med) B->l(j) = mu_med / B->t(j);
+}
+
+// Scale-aware shift of the projected cold start (Mehrotra 1992, "On the
+// implementation of a primal-dual interior point method", SIAM J. Optim.
+// 2(4), sec. 7: every slack and multiplier raised by 1.5 times the most
+// negative one of the least-squares point). A fixed floor is right only for
+// a first point near its bounds: a far waypoint puts the full Newton step
+// tens of box widths outside the rate bounds, the residuals of the floored
+// rows then dominate and every step is cut short (1.5-4 % of the residual
+// per iteration). The slacks take Mehrotra's shift as it is. The
+// multipliers of the full step are about D (the violation) with the unit
+// barrier weight D = l / t of the default point, while the multipliers of
+// the solution must pull each violated component back across the box: they
+// exceed that estimate by about the violation counted in box widths, so
+// their shift is scaled by it (1 + violation / width of the most violated
+// two-sided row). On a first point within a box width of its bounds both
+// shifts stay below projection_floor and the start is the floored one.
+template <int NX, int NU>
+typename MpcQpSolver<NX, NU>::StartShift MpcQpSolver<NX, NU>::start_shift() const {
+  constexpr double kMehrotraShift = 1.5;  // Mehrotra's factor on the most negative component
+  double slack_violation = 0.0, multiplier_violation = 0.0, widths = 0.0;
+  for (const Boxes* B : {&bx_, &bu_}) {
+    for (int j = 0; j < B->nh; ++j) {
+      const double v = -(B->t(j) + B->dt(j));
+      slack_violation = std::max(slack_violation, v);
+      multiplier_violation = std::max(multiplier_violation, -(B->l(j) + B->dl(j)));
+      const double w = B->wd(j);
+      if (v > 0.0 && w > 0.0 && std::isfinite(w)) widths = std::max(widths, v / w);
+    }
+  }
+  return {.slack = kMehrotraShift * slack_violation,
+          .multiplier = kMehrotraShift * multiplier_violation * (1.0 + widths)};
 }
 
 // ---- cold start: the equality-constrained optimum, if it meets every bound -----

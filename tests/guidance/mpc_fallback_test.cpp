@@ -163,3 +163,39 @@ TEST(MpcFallback, ImpossibleInTimeIsSolvedByGrowingTheHorizon) {
   EXPECT_GT(g.arrival_time_s(), 1.0);
   EXPECT_EQ(step.fallback_reason, "");
 }
+
+TEST(MpcFallback, InaccurateButUsablePlanIsFlownAndFlagged) {
+  // Find the iteration limit at which this solve stops just short of its
+  // tolerances (kSolvedInaccurate: every residual within 1e3 of them).
+  MpcGuidanceConfig c = tbvp_config();
+  c.solver.unconstrained_check = false;  // the test is about the iteration
+  const GuidanceInput in = at_rest(0.0);
+  quadgnc::guidance::MpcFormulation f = c.formulation;
+  f.terminal = true;
+  f.p_target_m = c.target_m;
+  f.p0_m = in.p_local;
+  quadgnc::guidance::MpcGuidanceSolver s;
+  s.setup(f, c.solver);
+  const auto& full = s.solve(f);
+  ASSERT_EQ(full.status, quadgnc::opt::SolveStatus::kSolved);
+  const int needed = full.iterations;
+  const double objective = full.objective;
+  int limit = 0;
+  for (int m = needed - 1; m >= 1 && limit == 0; --m) {
+    quadgnc::opt::MpcQpOptions o = c.solver;
+    o.max_iterations = m;
+    s.setup(f, o);
+    if (s.solve(f).status == quadgnc::opt::SolveStatus::kSolvedInaccurate) limit = m;
+  }
+  ASSERT_GT(limit, 0) << "no iteration limit below " << needed << " gives solved_inaccurate";
+  EXPECT_NEAR(s.objective(), objective, 1e-3 * (1.0 + std::abs(objective)));
+
+  c.solver.max_iterations = limit;
+  MpcGuidance g(c);
+  const auto step = g.update(in);
+  EXPECT_EQ(step.status, GuidanceStatus::kPlannedInaccurate);
+  EXPECT_EQ(step.solver_status, "solved_inaccurate");
+  EXPECT_TRUE(step.fallback_reason.empty());
+  EXPECT_EQ(step.a_cmd_local, g.solver().acceleration(0));  // the plan's first move, not a brake
+  EXPECT_STREQ(quadgnc::guidance::to_string(step.status), "planned_inaccurate");
+}

@@ -9,8 +9,14 @@
 //   TBVP / tracking: the first solve as the loop would make it at departure
 //                (TBVP) or t = 0 (tracking): {method, preset, horizon, status,
 //                guidance_status, iterations, solve_time_us, regularised_retry,
-//                objective, a0, accelerations[N], positions[N+1],
+//                objective, a0, a_cmd, plan_a0, fallback_reason,
+//                fallback_action, accelerations[N], positions[N+1],
 //                velocities[N+1], max_tilt_deg, variables, constraints}
+//                a0 and a_cmd: the command the guidance flies at that sample
+//                (the plan's first move, or the fallback's command when no
+//                usable plan exists); plan_a0: the plan's own first move
+//                (null when the solver returned no usable plan);
+//                fallback_reason / fallback_action: "" unless falling back.
 // Vectors are [x, y, z] in the local frame (x north, y west, z up), SI units.
 #include <nlohmann/json.hpp>
 

@@ -36,8 +36,12 @@ struct FlatOutputs {
 
 /// Outcome of one guidance sample.
 enum class GuidanceStatus {
-  kHolding,       ///< no manoeuvre: holding a point (before departure, after arrival)
-  kPlanned,       ///< a new plan was computed and is being flown
+  kHolding,  ///< no manoeuvre: holding a point (before departure, after arrival)
+  kPlanned,  ///< a new plan was computed and is being flown
+  /// a new plan is being flown that the solver stopped at its iteration or
+  /// time limit with every residual within 1e3 times its tolerance
+  /// (opt::SolveStatus::kSolvedInaccurate)
+  kPlannedInaccurate,
   kFollowing,     ///< flying an earlier plan (polynomial: planned once)
   kHorizonGrown,  ///< TBVP infeasible at first; solved after growing the horizon
   kFallback,      ///< the solver failed; flying the safe fallback (see note)

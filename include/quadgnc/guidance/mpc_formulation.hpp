@@ -155,6 +155,12 @@ class MpcGuidanceSolver {
   [[nodiscard]] int num_variables() const;
   [[nodiscard]] int num_constraints() const;
 
+  /// The underlying QP solvers, read only (their iterate, costates, bound
+  /// multipliers and summary: e.g. for an independent KKT check). The
+  /// coupled one is in use when !separable(), axis i = 0, 1, 2 otherwise.
+  [[nodiscard]] const opt::MpcQpSolver<9, 3>& coupled_qp() const noexcept;
+  [[nodiscard]] const opt::MpcQpSolver<3, 1>& axis_qp(int i) const noexcept;
+
  private:
   void load(const MpcFormulation& f);
   struct Impl;

@@ -16,7 +16,11 @@
 // says so, with the reason (GuidanceStep::fallback_reason: "infeasible",
 // the solver's "iteration_limit", "time_limit", "numerical_failure", ...)
 // and the action ("shifted_plan" | "brake_to_hover"; log.csv column
-// `fallback`). It recovers as soon as a solve succeeds again.
+// `fallback`). It recovers as soon as a solve succeeds again. A solve that
+// stops at its iteration or time limit with every residual within 1e3 times
+// its tolerance (opt::SolveStatus::kSolvedInaccurate: bounds and dynamics
+// met to 1e-6) is a usable plan and is flown, with the status
+// kPlannedInaccurate (log.csv `status` column: planned_inaccurate).
 //
 // Tracking. A fixed horizon N slides over the reference: pref_k, vref_k =
 // reference(t + k Ts), aref_k = 0 (formulation page) unless

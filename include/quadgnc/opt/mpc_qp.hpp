@@ -101,7 +101,14 @@
 // row's slack and multiplier at projection_floor (Mehrotra's idea per row),
 // then raises each row's multiplier so that its complementarity product is
 // at least the median over the rows: tbvp-thesis-N150 17 -> 14 iterations,
-// tracking-thesis-N150-P10 16 -> 7. A warm solve shifts the previous
+// tracking-thesis-N150-P10 16 -> 7. When the projected point lies far
+// outside its bounds (a waypoint hundreds of metres away violates the rate
+// bounds by tens to hundreds of box widths), the floors scale with it
+// (MpcQpOptions::scaled_start): every slack is at least 1.5 times the
+// largest violation (Mehrotra 1992, sec. 7), every multiplier at least 1.5
+// times the most negative multiplier times (1 + the violation in box
+// widths). tests/guidance/cold_start_sweep_test.cpp sweeps the range it
+// must cover (steps of 0.1 m to 1 km, weights over three decades). A warm solve shifts the previous
 // primal-dual iterate, takes the same projected step if the shifted point
 // misses the dynamics or the terminal rows (floors warm_floor, no centring)
 // and, if a step is blocked (< 1e-2) or the iteration fails (a collapsed
@@ -215,9 +222,13 @@ struct MpcQpOptions {
   bool polish = true;
   bool newton_initial_point = true;  ///< cold start from one projected Newton step.
   double projection_floor = 5.0;     ///< least slack / multiplier after that projection.
-  bool center_projection = true;     ///< then raise t l of every hard row to the median.
-  double warm_floor = 1e-12;         ///< warm start: least slack / multiplier of the shifted point.
-  bool warm_restart = true;          ///< a blocked or failing warm start restarts cold.
+  /// Also raise them by the scale-aware shift of the projected point
+  /// (Mehrotra's, scaled by the violation in box widths; see "Starting
+  /// points"): a far waypoint converges within the iteration limit.
+  bool scaled_start = true;
+  bool center_projection = true;  ///< then raise t l of every hard row to the median.
+  double warm_floor = 1e-12;      ///< warm start: least slack / multiplier of the shifted point.
+  bool warm_restart = true;       ///< a blocked or failing warm start restarts cold.
   // Warm-start backoff: from the second blocked warm start in a row (each
   // restarted cold), the next 1, 2, 4, ... warm requests, at most
   // warm_backoff_limit, start cold; then a warm start is tried again, and one
@@ -455,6 +466,10 @@ class MpcQpSolver {
   bool presolve_infeasible();
   void initialize(int warm_shift);
   void newton_initial_point();
+  struct StartShift {
+    double slack = 0.0, multiplier = 0.0;  // least slack / multiplier of every hard row
+  };
+  [[nodiscard]] StartShift start_shift() const;
   void start_point(int warm_shift);  // initialize, then the projection on a cold start
   // The equality-constrained optimum from the zero point; true (and the rows
   // set to t = slack, l = 0) if it meets every bound. False leaves a point to

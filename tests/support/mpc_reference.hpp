@@ -1,0 +1,305 @@
+#pragma once
+// Test support for the MPC QP solver: problem data in plain dynamic matrices,
+// a loader for MpcQpSolver, an independent dense reference (a plain dense
+// primal-dual interior point on the full KKT matrix, no structure), the
+// objective evaluated from the primal alone, and a KKT check from the
+// solver's primal, costates and bound multipliers. Header only.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <utility>
+#include <vector>
+
+#include "quadgnc/opt/mpc_qp.hpp"
+
+namespace quadgnc::test_support {
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+using quadgnc::opt::MpcQpOptions;
+
+// Problem data in plain dynamic matrices (time-varying).
+struct Mpc {
+  int N = 0, nx = 0, nu = 0, nt = 0;
+  std::vector<MatrixXd> A, B, Q, R, S;
+  std::vector<VectorXd> c, q, r, xlb, xub, ulb, uub, w;
+  MatrixXd C;
+  VectorXd d, x0;
+};
+
+// The data that the equality-constrained factorisation depends on (the
+// matrices, with their linear terms and the terminal target).
+template <class Solver>
+void set_data(const Mpc& p, Solver& s) {
+  for (int k = 0; k < p.N; ++k) s.set_dynamics(k, p.A[k], p.B[k], p.c[k]);
+  for (int k = 0; k <= p.N; ++k) s.set_cost(k, p.Q[k], p.R[k], p.S[k], p.q[k], p.r[k]);
+  if (p.nt > 0) s.set_terminal_constraint(p.C, p.d);
+}
+
+template <class Solver>
+void load(const Mpc& p, Solver& s, const MpcQpOptions& opt = {}) {
+  s.setup({.horizon = p.N, .nx = p.nx, .nu = p.nu, .n_terminal = p.nt}, opt);
+  set_data(p, s);
+  for (int k = 0; k < p.N; ++k) s.set_input_bounds(k, p.ulb[k], p.uub[k]);
+  for (int k = 0; k <= p.N; ++k) {
+    s.set_state_bounds(k, p.xlb[k], p.xub[k]);
+    s.set_soft_state_weights(k, p.w[k]);
+  }
+  s.set_initial_state(p.x0);
+}
+
+// ---- independent dense reference -------------------------------------------
+// Variables z = [u_0, x_1, u_1, x_2, ..., u_{N-1}, x_N, sl, su] where sl, su
+// are the soft violations of every state row (zero-weight rows fix them to 0
+// through the bound sl, su >= 0 and a large cost is not needed: hard rows
+// simply do not get the slack in their inequality).
+struct DenseQp {
+  MatrixXd H, E, G;
+  VectorXd g, f, h;
+  double constant = 0.0;
+};
+
+inline int ui(const Mpc& p, int k) { return k * (p.nx + p.nu); }
+inline int xi(const Mpc& p, int k) { return k * (p.nx + p.nu) - p.nx; }  // k >= 1
+
+inline DenseQp dense(const Mpc& p) {
+  const int nz = p.N * (p.nx + p.nu);
+  const int ns = p.N * p.nx;  // soft slack per state row and side
+  const int n = nz + 2 * ns;
+  DenseQp d;
+  d.H = MatrixXd::Zero(n, n);
+  d.g = VectorXd::Zero(n);
+  for (int k = 0; k < p.N; ++k) {
+    const int iu = ui(p, k);
+    d.H.block(iu, iu, p.nu, p.nu) += p.R[k];
+    d.g.segment(iu, p.nu) += p.r[k];
+    if (k == 0) {
+      d.g.segment(iu, p.nu) += p.S[0] * p.x0;
+      d.constant += 0.5 * p.x0.dot(p.Q[0] * p.x0) + p.q[0].dot(p.x0);
+    } else {
+      const int ix = xi(p, k);
+      d.H.block(iu, ix, p.nu, p.nx) += p.S[k];
+      d.H.block(ix, iu, p.nx, p.nu) += p.S[k].transpose();
+    }
+  }
+  for (int k = 1; k <= p.N; ++k) {
+    const int ix = xi(p, k);
+    d.H.block(ix, ix, p.nx, p.nx) += p.Q[k];
+    d.g.segment(ix, p.nx) += p.q[k];
+  }
+  // equalities
+  d.E = MatrixXd::Zero(p.N * p.nx + p.nt, n);
+  d.f = VectorXd::Zero(p.N * p.nx + p.nt);
+  for (int k = 0; k < p.N; ++k) {
+    const int row = k * p.nx;
+    d.E.block(row, xi(p, k + 1), p.nx, p.nx) = MatrixXd::Identity(p.nx, p.nx);
+    d.E.block(row, ui(p, k), p.nx, p.nu) = -p.B[k];
+    if (k == 0) {
+      d.f.segment(row, p.nx) = p.A[0] * p.x0 + p.c[0];
+    } else {
+      d.E.block(row, xi(p, k), p.nx, p.nx) = -p.A[k];
+      d.f.segment(row, p.nx) = p.c[k];
+    }
+  }
+  if (p.nt > 0) {
+    d.E.block(p.N * p.nx, xi(p, p.N), p.nt, p.nx) = p.C;
+    d.f.tail(p.nt) = p.d;
+  }
+  // inequalities G z <= h
+  std::vector<std::pair<VectorXd, double>> rows;
+  auto add = [&](int idx, double sign, double bound, int slack) {
+    VectorXd gr = VectorXd::Zero(n);
+    gr(idx) = sign;
+    if (slack >= 0) gr(slack) = -1.0;
+    rows.emplace_back(gr, sign * bound);
+  };
+  for (int k = 0; k < p.N; ++k)
+    for (int i = 0; i < p.nu; ++i) {
+      if (std::isfinite(p.ulb[k](i))) add(ui(p, k) + i, -1.0, p.ulb[k](i), -1);
+      if (std::isfinite(p.uub[k](i))) add(ui(p, k) + i, 1.0, p.uub[k](i), -1);
+    }
+  for (int k = 1; k <= p.N; ++k)
+    for (int i = 0; i < p.nx; ++i) {
+      const int s = (k - 1) * p.nx + i;
+      const bool soft = p.w[k](i) > 0.0;
+      if (std::isfinite(p.xlb[k](i))) add(xi(p, k) + i, -1.0, p.xlb[k](i), soft ? nz + s : -1);
+      if (std::isfinite(p.xub[k](i))) add(xi(p, k) + i, 1.0, p.xub[k](i), soft ? nz + ns + s : -1);
+      // slack variables: >= 0 and cost w (unused slacks fixed at 0 by a
+      // tiny quadratic to keep the dense KKT matrix regular).
+      for (int side = 0; side < 2; ++side) {
+        const int sidx = nz + side * ns + s;
+        const bool used =
+            soft && (side == 0 ? std::isfinite(p.xlb[k](i)) : std::isfinite(p.xub[k](i)));
+        if (used) {
+          d.g(sidx) = p.w[k](i);
+          VectorXd gr = VectorXd::Zero(n);
+          gr(sidx) = -1.0;
+          rows.emplace_back(gr, 0.0);
+        } else {
+          d.H(sidx, sidx) = 1.0;
+        }
+      }
+    }
+  d.G = MatrixXd::Zero(static_cast<int>(rows.size()), n);
+  d.h = VectorXd::Zero(static_cast<int>(rows.size()));
+  for (int i = 0; i < static_cast<int>(rows.size()); ++i) {
+    d.G.row(i) = rows[i].first.transpose();
+    d.h(i) = rows[i].second;
+  }
+  return d;
+}
+
+// Dense primal-dual path following (no structure, full KKT LU); returns the
+// optimal objective (including the constant) and the primal z.
+inline double dense_solve(const DenseQp& d, VectorXd& z) {
+  const int n = static_cast<int>(d.H.rows()), me = static_cast<int>(d.E.rows());
+  const int mi = static_cast<int>(d.G.rows());
+  z = VectorXd::Zero(n);
+  VectorXd y = VectorXd::Zero(me), s = VectorXd::Ones(mi), l = VectorXd::Ones(mi);
+  for (int it = 0; it < 120; ++it) {
+    const VectorXd rd = d.H * z + d.g + d.E.transpose() * y + d.G.transpose() * l;
+    const VectorXd re = d.E * z - d.f;
+    const VectorXd ri = d.G * z + s - d.h;
+    const double mu = mi > 0 ? s.dot(l) / mi : 0.0;
+    if (rd.lpNorm<Eigen::Infinity>() < 1e-10 && re.lpNorm<Eigen::Infinity>() < 1e-10 &&
+        (mi == 0 || ri.lpNorm<Eigen::Infinity>() < 1e-10) && mu < 1e-12)
+      break;
+    const double sigma = 0.1;
+    // reduce: dl = (l/s) (G dz + ri) + (sigma mu - s l)/s ... (standard)
+    const VectorXd dinv = l.cwiseQuotient(s);
+    MatrixXd K = MatrixXd::Zero(n + me, n + me);
+    K.topLeftCorner(n, n) = d.H + d.G.transpose() * dinv.asDiagonal() * d.G;
+    K.topRightCorner(n, me) = d.E.transpose();
+    K.bottomLeftCorner(me, n) = d.E;
+    K.topLeftCorner(n, n).diagonal().array() += 1e-13;
+    VectorXd rhs(n + me);
+    const VectorXd rc = sigma * mu * VectorXd::Ones(mi) - s.cwiseProduct(l);
+    // s dl + l ds = rc, ds = -G dz - ri  ->  dl = (rc + l (G dz + ri)) / s
+    rhs.head(n) = -rd - d.G.transpose() * (rc + l.cwiseProduct(ri)).cwiseQuotient(s);
+    rhs.tail(me) = -re;
+    const VectorXd sol = K.partialPivLu().solve(rhs);
+    const VectorXd dz = sol.head(n), dy = sol.tail(me);
+    const VectorXd ds = -d.G * dz - ri;
+    const VectorXd dl = (rc - l.cwiseProduct(ds)).cwiseQuotient(s);
+    double a = 1.0;
+    for (int i = 0; i < mi; ++i) {
+      if (ds(i) < 0) a = std::min(a, -0.99 * s(i) / ds(i));
+      if (dl(i) < 0) a = std::min(a, -0.99 * l(i) / dl(i));
+    }
+    z += a * dz;
+    y += a * dy;
+    s += a * ds;
+    l += a * dl;
+  }
+  return 0.5 * z.dot(d.H * z) + d.g.dot(z) + d.constant;
+}
+
+// Objective of the solver's convention evaluated independently from its primal.
+template <class Solver>
+double objective_of(const Mpc& p, const Solver& s) {
+  double f = 0.0;
+  for (int k = 0; k <= p.N; ++k) {
+    const VectorXd x = s.state(k);
+    f += 0.5 * x.dot(p.Q[k] * x) + p.q[k].dot(x);
+    if (k < p.N) {
+      const VectorXd u = s.input(k);
+      f += 0.5 * u.dot(p.R[k] * u) + u.dot(p.S[k] * x) + p.r[k].dot(u);
+    }
+    if (k >= 1)
+      for (int i = 0; i < p.nx; ++i)
+        f += p.w[k](i) * (std::max(0.0, p.xlb[k](i) - x(i)) + std::max(0.0, x(i) - p.xub[k](i)));
+  }
+  return f;
+}
+
+/// Largest KKT residuals of a solver's point: stationarity, primal
+/// feasibility (dynamics, bounds, terminal rows, x_0), dual feasibility (the
+/// most negative multiplier, <= 0) and complementarity (largest product).
+struct KktResiduals {
+  double stationarity = 0.0, primal = 0.0, dual = 0.0, complementarity = 0.0;
+};
+
+template <class Solver>
+KktResiduals kkt_residuals(const Mpc& p, const Solver& s) {
+  double stat = 0.0, prim = 0.0, comp = 0.0, dual = 0.0;
+  prim = (VectorXd(s.state(0)) - p.x0).lpNorm<Eigen::Infinity>();
+  for (int k = 0; k < p.N; ++k) {
+    const VectorXd x = s.state(k), u = s.input(k), xn = s.state(k + 1);
+    prim = std::max(prim, (p.A[k] * x + p.B[k] * u + p.c[k] - xn).lpNorm<Eigen::Infinity>());
+    const VectorXd ll = s.input_lower_multiplier(k), lu = s.input_upper_multiplier(k);
+    const VectorXd gu = p.R[k] * u + p.S[k] * x + p.r[k] +
+                        p.B[k].transpose() * VectorXd(s.costate(k + 1)) - ll + lu;
+    stat = std::max(stat, gu.lpNorm<Eigen::Infinity>());
+    for (int i = 0; i < p.nu; ++i) {
+      dual = std::min({dual, ll(i), lu(i)});
+      if (std::isfinite(p.ulb[k](i))) {
+        prim = std::max(prim, p.ulb[k](i) - u(i));
+        comp = std::max(comp, ll(i) * std::abs(u(i) - p.ulb[k](i)));
+      } else {
+        EXPECT_EQ(ll(i), 0.0);
+      }
+      if (std::isfinite(p.uub[k](i))) {
+        prim = std::max(prim, u(i) - p.uub[k](i));
+        comp = std::max(comp, lu(i) * std::abs(p.uub[k](i) - u(i)));
+      } else {
+        EXPECT_EQ(lu(i), 0.0);
+      }
+    }
+  }
+  for (int k = 1; k <= p.N; ++k) {
+    const VectorXd x = s.state(k);
+    const VectorXd ll = s.state_lower_multiplier(k), lu = s.state_upper_multiplier(k);
+    VectorXd gx = p.Q[k] * x + p.q[k] - VectorXd(s.costate(k)) - ll + lu;
+    if (k < p.N) {
+      gx += p.S[k].transpose() * VectorXd(s.input(k)) +
+            p.A[k].transpose() * VectorXd(s.costate(k + 1));
+    } else if (p.nt > 0) {
+      gx += p.C.transpose() * VectorXd(s.terminal_multiplier());
+    }
+    stat = std::max(stat, gx.lpNorm<Eigen::Infinity>());
+    for (int i = 0; i < p.nx; ++i) {
+      dual = std::min({dual, ll(i), lu(i)});
+      const bool soft = p.w[k](i) > 0.0;
+      if (soft) {
+        // exact penalty: multiplier in [0, w]; equals w when violated.
+        dual = std::min({dual, p.w[k](i) - ll(i), p.w[k](i) - lu(i)});
+      }
+      if (std::isfinite(p.xlb[k](i))) {
+        const double slack = x(i) - p.xlb[k](i);
+        if (!soft) prim = std::max(prim, -slack);
+        if (slack >= 0.0)
+          comp = std::max(comp, ll(i) * slack);
+        else
+          comp = std::max(comp, (p.w[k](i) - ll(i)) * -slack);
+      }
+      if (std::isfinite(p.xub[k](i))) {
+        const double slack = p.xub[k](i) - x(i);
+        if (!soft) prim = std::max(prim, -slack);
+        if (slack >= 0.0)
+          comp = std::max(comp, lu(i) * slack);
+        else
+          comp = std::max(comp, (p.w[k](i) - lu(i)) * -slack);
+      }
+    }
+  }
+  if (p.nt > 0)
+    prim = std::max(prim, (p.C * VectorXd(s.state(p.N)) - p.d).lpNorm<Eigen::Infinity>());
+  return {.stationarity = stat, .primal = prim, .dual = dual, .complementarity = comp};
+}
+
+// KKT conditions at the returned point: stationarity (with costates and box
+// multipliers) and complementarity to tol, primal feasibility to 1e-9, dual
+// feasibility to 1e-12.
+template <class Solver>
+void expect_kkt(const Mpc& p, const Solver& s, double tol) {
+  EXPECT_LE((VectorXd(s.state(0)) - p.x0).lpNorm<Eigen::Infinity>(), 1e-14);
+  const KktResiduals r = kkt_residuals(p, s);
+  EXPECT_LE(r.stationarity, tol) << "stationarity";
+  EXPECT_LE(r.primal, 1e-9) << "primal feasibility";
+  EXPECT_GE(r.dual, -1e-12) << "dual feasibility";
+  EXPECT_LE(r.complementarity, tol) << "complementarity";
+}
+
+}  // namespace quadgnc::test_support
