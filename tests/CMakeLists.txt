@@ -15,3 +15,13 @@ foreach(script ${cli_tests})
   add_test(NAME cli.${stem} COMMAND bash ${script} $<TARGET_FILE:quadgnc_cli> ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli.${stem} PROPERTIES LABELS cli)
 endforeach()
+
+# Every docs/... path, Markdown link and README section named in the tree
+# exists (Python standard library only; no build: python3 tests/docs/docs_links_test.py).
+find_program(QUADGNC_PYTHON3 NAMES python3 HINTS /usr/bin)
+if(QUADGNC_PYTHON3)
+  add_test(NAME docs.links COMMAND ${QUADGNC_PYTHON3}
+                                   ${CMAKE_CURRENT_SOURCE_DIR}/docs/docs_links_test.py
+                                   ${PROJECT_SOURCE_DIR})
+  set_tests_properties(docs.links PROPERTIES LABELS docs)
+endif()
