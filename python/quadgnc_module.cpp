@@ -9,8 +9,8 @@
 //                                       "rates_radps"}
 //   quadgnc.to_toml(dict)           -> the TOML text a dict scenario is parsed from
 //
-// A scenario is a path to a TOML file or a dict with the same keys (README
-// "Scenario reference"), e.g. {"target": {"position_m": [10, 10, 10]}}.
+// A scenario is a path to a TOML file or a dict with the same keys
+// (docs/scenario-reference.md), e.g. {"target": {"position_m": [10, 10, 10]}}.
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Flies every shipped thesis scenario and the TBVP/tracking/polynomial
-# comparison, printing one markdown row per scenario (the README's table).
+# comparison, printing one markdown row per scenario (the table of docs/thesis.md).
 # Usage: scripts/thesis-scenarios.sh [BUILD_DIR]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"

@@ -1,5 +1,5 @@
 // Constrained guidance (TBVP, tracking) flown closed loop on the nonlinear
-// vehicle, and the plan it flies checked against the formulation page.
+// vehicle, and the plan it flies checked against docs/guidance-formulation.md.
 #include <gtest/gtest.h>
 
 #include "quadgnc/flight/flight.hpp"
@@ -26,7 +26,7 @@ TEST(TbvpFlight, ArrivesInHoverWithinFiveCentimetres) {
   // The commanded accelerations never leave the envelope or the rate bound.
   EXPECT_LT(s.max_plan_violation, 1e-6);
   // The flown trajectory stays within the controller tolerance of the bounds
-  // (0.01 m/s^2 per sample on the acceleration rate, documented in README).
+  // (0.01 m/s^2 per sample on the acceleration rate, documented in docs/thesis.md).
   EXPECT_LT(s.max_bound_violation, 0.01);
   EXPECT_LT(s.max_tilt_deg, 10.0);
 }
@@ -85,7 +85,7 @@ TEST(TrackingFlight, FigureEightHasNoInfeasibleSolve) {
   EXPECT_EQ(r.summary.infeasible_solves, 0);
   EXPECT_EQ(r.summary.fallbacks, 0);
   EXPECT_LT(r.summary.max_plan_violation, 1e-6);
-  // Documented in README: RMS distance to the reference (the reference
+  // docs/outputs.md: RMS distance to the reference (the reference
   // starts at full speed, the vehicle in hover, and da <= 0.1 per sample).
   EXPECT_LT(r.summary.rms_tracking_error_m, 0.6);
   EXPECT_GT(r.summary.min_altitude_m, 1.5);

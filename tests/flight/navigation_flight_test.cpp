@@ -16,7 +16,7 @@ using testing::thesis_tbvp;
 
 /// An RTK-class GPS (u-blox ZED-F9P class: 1-2 cm, 0.02 m/s): a 10 cm arrival
 /// needs a centimetre-class position fix; the default standalone GPS (1 m)
-/// arrives within ~0.4 m (measured, README).
+/// arrives within ~0.4 m (measured; docs/navigation.md).
 sim::SensorSuiteConfig rtk_sensors() {
   sim::SensorSuiteConfig s;
   s.gps.position_noise_m = 0.02;

@@ -14,7 +14,7 @@ namespace quadgnc::app {
 /// Writes log.csv. Throws InputError("--out", ...) if the file cannot be written.
 void write_log_csv(const std::string& path, const flight::FlightResult& result, int rotor_count);
 
-/// summary.json content (fields documented in README "Outputs").
+/// summary.json content (fields documented in docs/outputs.md).
 [[nodiscard]] nlohmann::json summary_json(const flight::FlightResult& result);
 
 /// Creates out_dir and writes log.csv, summary.json and report.html into it.

@@ -1,7 +1,7 @@
 #pragma once
 // Scenario files (TOML) -> a validated flight::FlightConfig.
 //
-// Every key is documented in README.md ("Scenario reference"). Unknown keys
+// Every key is documented in docs/scenario-reference.md. Unknown keys
 // are errors naming the key; every value is checked for type, finiteness and
 // range, and errors name the dotted field ("guidance.bounds.z_min_m") and the
 // reason. Vectors are [x, y, z] in the local frame (x north, y west, z up).

@@ -1,6 +1,6 @@
 #pragma once
 // Differential flatness of the quadrotor (thesis 5.2, 6.2.1; formulation in
-// shared/docs/guidance-formulation.md): from the flat outputs (position
+// docs/guidance-formulation.md): from the flat outputs (position
 // derivatives and yaw) to thrust, attitude, body rates, angular
 // accelerations and the feed-forward torque.
 //
@@ -21,7 +21,7 @@
 //     b1 = (n x b3)/|n x b3|,   b2 = b3 x b1,   R_local_body = [b1 b2 b3].
 // Singular only when b3 is parallel to n (thrust horizontal, 90 deg tilt).
 //
-// REPORTED ROLL/PITCH (thesis eq. 5.12 inverted, formulation page):
+// REPORTED ROLL/PITCH (thesis eq. 5.12 inverted, docs/guidance-formulation.md):
 //     phi = atan2(a_x, a_z + g),   theta = asin(a_y / |u|)
 // applied to the local acceleration components. They are reported values
 // only; the attitude sent to the controller is R_local_body above.

@@ -43,7 +43,7 @@ struct TargetSettings {
 };
 
 /// Settings of the constrained guidance (TBVP and tracking). Unset optionals
-/// take the preset's value (guidance-formulation.md table of presets).
+/// take the preset's value (docs/guidance-formulation.md, "Presets").
 struct MpcSettings {
   std::string preset;                  ///< "" = the method's thesis preset
   std::optional<int> horizon;          ///< N (TBVP default: departure->arrival)

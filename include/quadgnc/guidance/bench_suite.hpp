@@ -4,7 +4,7 @@
 //
 // Per problem:
 //   objective, status, iterations, of the first (cold) solve; objective is J
-//   active_set_rows                exactly as on the formulation page
+//   active_set_rows                exactly as in docs/guidance-formulation.md
 //   median_us, p99_us              over `cold_repeats` cold solves of the
 //                                  initial problem (load + solve, one core)
 //   first_us                       the first of those solves, with cold

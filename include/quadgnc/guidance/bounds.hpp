@@ -1,5 +1,5 @@
 #pragma once
-// The guidance envelope: the bounds of guidance-formulation.md, per axis in
+// The guidance envelope: the bounds of docs/guidance-formulation.md, per axis in
 // the local frame (x north, y west, z up). Any bound may be infinite.
 //
 //   accel_min <= a_k <= accel_max                (thrust/tilt envelope)

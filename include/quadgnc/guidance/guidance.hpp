@@ -20,7 +20,7 @@ struct GuidanceInput {
   Eigen::Vector3d p_local = Eigen::Vector3d::Zero();
   Eigen::Vector3d v_local = Eigen::Vector3d::Zero();
   /// Acceleration applied during the previous sample (a_{-1} of the
-  /// formulation page; zero at rest).
+  /// docs/guidance-formulation.md; zero at rest).
   Eigen::Vector3d a_prev_local = Eigen::Vector3d::Zero();
 };
 

@@ -14,7 +14,7 @@
 // The control horizon P < N fixes da_k = 0 for k >= P (implemented exactly
 // as B_k = 0 for those stages).
 //
-// Objective, exactly as on the formulation page plus one optional term:
+// Objective, exactly as in docs/guidance-formulation.md (gamma_da included):
 //   J = sum_{k=0}^{N-1} [ rho sum_{(i,j) in pairs} (a_{i,k} - a_{j,k})^2
 //                         + gamma_a |a_k - aref_k|^2 + gamma_da |a_k - a_{k-1}|^2 ]
 //     + sum_{k=1}^{N} gamma (|p_k - pref_k|^2 + |v_k - vref_k|^2)

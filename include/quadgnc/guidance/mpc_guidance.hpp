@@ -19,7 +19,7 @@
 // `fallback`). It recovers as soon as a solve succeeds again.
 //
 // Tracking. A fixed horizon N slides over the reference: pref_k, vref_k =
-// reference(t + k Ts), aref_k = 0 (formulation page) unless
+// reference(t + k Ts), aref_k = 0 (docs/guidance-formulation.md) unless
 // use_reference_acceleration. The same fallback applies on failure.
 //
 // Brake to hover (safe fallback): a = a_prev + clamp(-k_v v - a_prev,

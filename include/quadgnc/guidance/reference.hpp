@@ -8,7 +8,7 @@
 //   waypoints: timed positions; linear in between (v = the segment's slope,
 //              a = 0), held before the first and after the last.
 //   figure8:   p = center + [A sin wt, A sin wt cos wt, 0], w = 2 pi / period,
-//              with its exact velocity and acceleration (formulation page).
+//              with its exact velocity and acceleration (docs/guidance-formulation.md).
 //   csv:       timed positions read from a file "t,x,y,z" (header required),
 //              interpolated like waypoints.
 #include <Eigen/Core>

@@ -14,7 +14,7 @@
 // All: Ts = 0.1 s, the thesis bounds, a_{-1} = 0, at rest. References are
 // sampled at the stage times t0 + k Ts.
 //
-// Receding-horizon run (formulation page): apply a_0 to the planner's own
+// Receding-horizon run (docs/guidance-formulation.md): apply a_0 to the planner's own
 // model, advance one sample, shift the reference window by one sample (TBVP:
 // shrink the horizon by one keeping the arrival time), re-solve; 150 samples
 // (TBVP: until the horizon is exhausted).
