@@ -14,7 +14,8 @@ scripts/, python/, bench/, fuzz/, examples/, scenarios/, cmake/, CMake files,
   4. a section of the README is cited (`README "Outputs"`, `README, "Why
      ..."`) and no README heading contains that text;
   5. something points at documents that users do not get: `shared/docs`,
-     `shared/seed`, `../shared`, `/work/shared`, or "the formulation page".
+     `shared/seed`, `../shared`, `/work/shared`, "the formulation page", or an
+     issue of the tracker ("issue 7", "the issue's").
 
 Usage: docs_links_test.py [REPO_ROOT]   (default: two levels above this file)
 Needs only the Python standard library; no build.
@@ -38,8 +39,8 @@ DOC_PATH = re.compile(r"(?<![A-Za-z0-9_./-])docs/[A-Za-z0-9_./-]+?\.(?:md|png|sv
 MD_LINK = re.compile(r"\[[^\]]*\]\(([^)\s]+)\)")
 BARE_MD = re.compile(r"(?<![A-Za-z0-9_./-])([A-Za-z0-9_-]+\.md)\b")
 README_SECTION = re.compile(r"README(?:\.md)?[ ,(]*(?:section\s*)?\"([^\"]+)\"")
-OUTSIDE = re.compile(r"(?:\.\./)+shared/|/work/shared|\bshared/(?:docs|seed)\b|formulation page",
-                     re.IGNORECASE)
+OUTSIDE = re.compile(r"(?:\.\./)+shared/|/work/shared|\bshared/(?:docs|seed)\b|formulation page"
+                     r"|\bissue #?\d+|\bthe issue's", re.IGNORECASE)
 
 
 def files():

@@ -1,4 +1,4 @@
-// Embedded Model Control in the closed loop (issue 7): hover at a target
+// Embedded Model Control in the closed loop: hover at a target
 // with a constant 0.5 N horizontal wind force and a 10 % mass error. The
 // same loop flies with disturbance estimation on and off; the numbers are
 // checked against Newton's law, not against recorded answers.

@@ -1,4 +1,4 @@
-// Faults during flight (issue 8): a rotor that loses part of its thrust and
+// Faults during flight: a rotor that loses part of its thrust and
 // a sudden gust front, in hover. The loop must keep the vehicle up and on
 // its target; the numbers are checked against the physics of the fault.
 #include <gtest/gtest.h>

@@ -241,7 +241,7 @@ TEST(MpcFormulation, RecedingHorizonWarmEqualsColdAndAllocatesNothing) {
 class StandardRun : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(StandardRun, ObjectiveWithinOneMillionthOfTheOptimumAlongTheRun) {
-  // The accuracy target, J within 1e-6 (relative) of the optimum, on
+  // The accuracy target, J within 1e-6 (relative) of the optimum, on
   // the cold and the warm solves of the receding-horizon run, against solves
   // at a gap of 1e-16, plus the absolute floor of the gap test (1e-11): the
   // TBVPs end at J* ~ 1e-33, and a tracking run that sits on its reference

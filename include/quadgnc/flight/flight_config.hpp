@@ -91,7 +91,7 @@ struct GuidanceSettings {
   ReferenceSettings reference;
 };
 
-/// Unmodelled vehicle errors (issue 7 item 4; scenario keys
+/// Unmodelled vehicle errors (scenario keys
 /// [disturbances] mass_error, inertia_error). The SIMULATED vehicle is the
 /// nominal one with mass (1 + mass_error) m and inertia (1 + inertia_error) I
 /// (a uniform scale keeps I physical); guidance, controller and embedded
