@@ -43,7 +43,7 @@ struct TargetSettings {
 };
 
 /// Settings of the constrained guidance (TBVP and tracking). Unset optionals
-/// take the preset's value (guidance-formulation.md table of presets).
+/// take the preset's value (docs/guidance-formulation.md, "Presets").
 struct MpcSettings {
   std::string preset;                  ///< "" = the method's thesis preset
   std::optional<int> horizon;          ///< N (TBVP default: departure->arrival)
@@ -91,7 +91,7 @@ struct GuidanceSettings {
   ReferenceSettings reference;
 };
 
-/// Unmodelled vehicle errors (issue 7 item 4; scenario keys
+/// Unmodelled vehicle errors (scenario keys
 /// [disturbances] mass_error, inertia_error). The SIMULATED vehicle is the
 /// nominal one with mass (1 + mass_error) m and inertia (1 + inertia_error) I
 /// (a uniform scale keeps I physical); guidance, controller and embedded
