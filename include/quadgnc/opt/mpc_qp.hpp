@@ -28,8 +28,8 @@
 // length) on the slack form of the box constraints. (Chosen over ADMM by
 // measurement: an ADMM iteration costs about one Newton solve here, and
 // OSQP needs 75-1175 of them on the standard problems for eps 1e-5 alone,
-// where this method needs 8-13 factorisations for 1e-9; README, "Why an
-// interior point".) Each Newton system is an
+// where this method needs 8-13 factorisations for 1e-9; docs/solver.md, "Why an
+// interior point and not ADMM".) Each Newton system is an
 // equality-constrained LQ problem solved by a Riccati recursion, O(N (nx^3 +
 // nu^3)) per iteration. The terminal equality is handled without enlarging
 // the recursion: the factorisation does not depend on the terminal multiplier
