@@ -165,15 +165,19 @@ TEST(MpcFallback, ImpossibleInTimeIsSolvedByGrowingTheHorizon) {
 }
 
 TEST(MpcFallback, InaccurateButUsablePlanIsFlownAndFlagged) {
-  // Find the iteration limit at which this solve stops just short of its
-  // tolerances (kSolvedInaccurate: every residual within 1e3 of them).
-  MpcGuidanceConfig c = tbvp_config();
-  c.solver.unconstrained_check = false;  // the test is about the iteration
-  const GuidanceInput in = at_rest(0.0);
+  // A 100 m step, thesis tracking preset: the iteration runs (many active
+  // rate rows). Find the iteration limit at which the solve stops just short
+  // of its tolerances (kSolvedInaccurate: every residual within 1e3 of them).
+  const Vector3d start(0, 0, 2), target(100, 0, 2);
+  MpcGuidanceConfig c;
+  c.mode = MpcGuidanceConfig::Mode::kTracking;
+  c.formulation = quadgnc::guidance::make_formulation(MpcPreset::kThesisTracking, 150);
+  c.reference = quadgnc::guidance::ReferenceTrajectory::step(start, 0.0, target);
+  c.warm_start = false;
+  c.solver.polish = false;  // the iteration ends by its own tests, one decade at a time
   quadgnc::guidance::MpcFormulation f = c.formulation;
-  f.terminal = true;
-  f.p_target_m = c.target_m;
-  f.p0_m = in.p_local;
+  f.p0_m = start;
+  for (int k = 1; k <= f.horizon; ++k) f.pref_m[static_cast<std::size_t>(k)] = target;
   quadgnc::guidance::MpcGuidanceSolver s;
   s.setup(f, c.solver);
   const auto& full = s.solve(f);
@@ -192,10 +196,14 @@ TEST(MpcFallback, InaccurateButUsablePlanIsFlownAndFlagged) {
 
   c.solver.max_iterations = limit;
   MpcGuidance g(c);
+  GuidanceInput in;
+  in.t_s = 0.0;
+  in.p_local = start;
   const auto step = g.update(in);
   EXPECT_EQ(step.status, GuidanceStatus::kPlannedInaccurate);
   EXPECT_EQ(step.solver_status, "solved_inaccurate");
   EXPECT_TRUE(step.fallback_reason.empty());
   EXPECT_EQ(step.a_cmd_local, g.solver().acceleration(0));  // the plan's first move, not a brake
+  EXPECT_GT(step.a_cmd_local.x(), 0.0);                     // toward the reference
   EXPECT_STREQ(quadgnc::guidance::to_string(step.status), "planned_inaccurate");
 }
