@@ -1687,8 +1687,9 @@ void MpcQpSolver<NX, NU>::newton_initial_point() {
 // the solution must pull each violated component back across the box: they
 // exceed that estimate by about the violation counted in box widths, so
 // their shift is scaled by it (1 + violation / width of the most violated
-// two-sided row). On a first point within a box width of its bounds both
-// shifts stay below projection_floor and the start is the floored one.
+// two-sided row). A first point whose violations stay within
+// projection_floor keeps the fixed floors alone (the standard problems'
+// cold starts, which the floors were chosen for).
 template <int NX, int NU>
 typename MpcQpSolver<NX, NU>::StartShift MpcQpSolver<NX, NU>::start_shift() const {
   constexpr double kMehrotraShift = 1.5;  // Mehrotra's factor on the most negative component
@@ -1702,6 +1703,8 @@ typename MpcQpSolver<NX, NU>::StartShift MpcQpSolver<NX, NU>::start_shift() cons
       if (v > 0.0 && w > 0.0 && std::isfinite(w)) widths = std::max(widths, v / w);
     }
   }
+  // Violations within the fixed floor are what it is made for: no shift.
+  if (slack_violation <= options_.projection_floor) return {};
   return {.slack = kMehrotraShift * slack_violation,
           .multiplier = kMehrotraShift * multiplier_violation * (1.0 + widths)};
 }

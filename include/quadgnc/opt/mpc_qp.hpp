@@ -103,7 +103,8 @@
 // at least the median over the rows: tbvp-thesis-N150 17 -> 14 iterations,
 // tracking-thesis-N150-P10 16 -> 7. When the projected point lies far
 // outside its bounds (a waypoint hundreds of metres away violates the rate
-// bounds by tens to hundreds of box widths), the floors scale with it
+// bounds by tens to hundreds of box widths, beyond projection_floor), the
+// floors scale with it
 // (MpcQpOptions::scaled_start): every slack is at least 1.5 times the
 // largest violation (Mehrotra 1992, sec. 7), every multiplier at least 1.5
 // times the most negative multiplier times (1 + the violation in box
