@@ -1,6 +1,6 @@
 #pragma once
-// The closed loop (thesis algorithms 2-4): the only place that knows the
-// order of one sample.
+// The closed loop (thesis algorithms 2-4): fly() runs a FlightLoop
+// (flight_loop.hpp), the only place that knows the order of one sample.
 //
 //   every guidance sample t_k = k Ts:   guidance.update(state) -> a_0, plan
 //   every physics step (1 kHz):         reference_at(t) -> cascade controller

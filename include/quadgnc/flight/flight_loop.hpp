@@ -1,0 +1,120 @@
+#pragma once
+// The closed loop (thesis algorithms 2-4) as an object: flight.hpp's fly() is
+// FlightLoop(config).run(progress). One step() flies one guidance sample
+// [t_k, t_k + Ts):
+//
+//   observe    the true state (and the navigator's estimate) at t_k -> record
+//   guide      guidance.update(state at t_k) -> a_0, plan, reference
+//   then, every physics step (1 kHz) of the sample:
+//     control    reference_at(t) + state -> cascade controller -> thrust, torques
+//     dispatch   allocation -> rotor commands
+//     integrate  simulator.step(rotor commands)
+//     sense      the sensor suite samples the new true state
+//     navigate   each delivered sensor sample feeds the navigator
+//     watch      divergence, per-step peaks (tilt, thrust, rotor force)
+//   log        the record of the sample, with the acceleration flown
+//
+// The last step() records the final state only (nothing is flown after it)
+// and returns false, as does a step on which the vehicle diverged. finish()
+// then computes the summary from the records and the per-step peaks.
+//
+// Setup (the constructor) allocates; step() allocates nothing but what the
+// guidance law's update() allocates (records and solve times are reserved).
+// Deterministic, except where the config gives the guidance a wall-clock
+// budget (solver_time_limit_us, update_budget_us): a solve stops where its
+// budget ends.
+#include <Eigen/Core>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "quadgnc/control/cascade_controller.hpp"
+#include "quadgnc/control/flatness.hpp"
+#include "quadgnc/flight/flight.hpp"
+#include "quadgnc/flight/flight_config.hpp"
+#include "quadgnc/guidance/guidance.hpp"
+#include "quadgnc/model/allocation.hpp"
+#include "quadgnc/nav/navigator.hpp"
+#include "quadgnc/sim/sensors.hpp"
+#include "quadgnc/sim/simulator.hpp"
+
+namespace quadgnc::flight {
+
+class FlightLoop {
+ public:
+  /// Validates the config (InputError), builds the guidance law, the plant
+  /// (config.true_vehicle()), the controller (nominal vehicle), the sensors
+  /// and the navigator, and runs the pre-flight alignment on the pad.
+  explicit FlightLoop(const FlightConfig& config);
+
+  /// Flies one guidance sample (see the header comment). Returns true while
+  /// there is a next sample to fly; false after the final sample or a
+  /// divergence, and from then on (doing nothing).
+  bool step();
+
+  /// Steps to the end, calling progress after every sample flown, then finish().
+  [[nodiscard]] FlightResult run(const ProgressFn& progress = {});
+
+  /// The summary of what was flown so far and the records (empty before the
+  /// first step()); leaves the loop spent (call once, at the end).
+  [[nodiscard]] FlightResult finish();
+
+  [[nodiscard]] double time_s() const noexcept { return sim_.time_s(); }
+  [[nodiscard]] int solves() const noexcept { return static_cast<int>(solve_times_us_.size()); }
+  [[nodiscard]] const std::vector<SampleRecord>& samples() const noexcept {
+    return result_.samples;
+  }
+
+ private:
+  void start_navigation(const sim::RigidBodyState& x0);
+
+  // One guidance sample.
+  [[nodiscard]] SampleRecord observe() const;
+  void guide(SampleRecord& rec);
+  void fly_sample(SampleRecord& rec);
+  void log(const SampleRecord& rec);
+
+  // One physics step.
+  [[nodiscard]] control::ControlOutput control();
+  [[nodiscard]] model::RotorVector dispatch(const control::ControlOutput& u, SampleRecord& rec);
+  void integrate(const model::RotorVector& f_cmd);
+  void sense();
+  void navigate();
+  void watch();
+
+  /// The state guidance and control act on: the truth, or the navigator's
+  /// estimate when flying on it.
+  [[nodiscard]] control::VehicleStateEstimate estimate() const;
+
+  // The summary, from the records and the per-step peaks.
+  void summarise_tracking();
+  void summarise_navigation();
+  void summarise_solves();
+
+  FlightConfig config_;
+  std::unique_ptr<guidance::Guidance> guidance_;
+  sim::Simulator sim_;
+  control::CascadeController controller_;
+  control::FlatnessParams flatness_;
+  std::optional<sim::SensorSuite> sensors_;
+  std::optional<nav::Navigator> navigator_;
+  bool on_estimate_ = false;
+
+  double sample_time_s_ = 0.0;
+  double dt_s_ = 0.0;
+  int steps_per_sample_ = 0;
+  int n_samples_ = 0;
+  int k_ = 0;  ///< the guidance sample step() flies next
+
+  FlightResult result_;
+  std::vector<double> solve_times_us_;
+  Eigen::Vector3d a_cmd_prev_local_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d a_flown_prev_local_ = Eigen::Vector3d::Zero();
+  double sq_tracking_m2_ = 0.0;
+  double sq_nav_position_m2_ = 0.0;
+  double sq_nav_attitude_deg2_ = 0.0;
+  bool diverged_ = false;
+  bool finished_ = false;
+};
+
+}  // namespace quadgnc::flight

@@ -1,0 +1,426 @@
+#include "quadgnc/flight/flight_loop.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#include "quadgnc/math/statistics.hpp"
+
+namespace quadgnc::flight {
+namespace {
+
+constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+constexpr double kArrivalTolerance_m = 0.05;  ///< "at the target" for time_to_target_s
+/// Zero-velocity updates during the pad alignment (100 Hz).
+constexpr double kAlignmentUpdatePeriod_s = 0.01;
+
+/// Roll and pitch in the convention of thesis eq. 5.12 from a thrust
+/// direction b3 (local): b3 = [s_phi c_theta, s_theta, c_phi c_theta].
+void thesis_angles(const Eigen::Vector3d& b3, double& roll_rad, double& pitch_rad) {
+  roll_rad = std::atan2(b3.x(), b3.z());
+  pitch_rad = std::asin(std::clamp(b3.y(), -1.0, 1.0));
+}
+
+double tilt_deg(const Eigen::Matrix3d& R_local_body) {
+  return std::acos(std::clamp(R_local_body(2, 2), -1.0, 1.0)) * kRadToDeg;
+}
+
+const FlightConfig& validated(const FlightConfig& c) {
+  c.validate();
+  return c;
+}
+
+control::CascadeParams controller_params(const FlightConfig& c) {
+  control::CascadeParams p = c.control;
+  p.position.vehicle.mass_kg = c.vehicle.mass_kg;
+  p.position.vehicle.gravity_mps2 = c.vehicle.gravity_mps2;
+  p.position.vehicle.inertia_kgm2 = c.vehicle.inertia_kgm2;
+  p.attitude.inertia_kgm2 = c.vehicle.inertia_kgm2;
+  p.emc.sample_time_s = 1.0 / c.simulation.physics_rate_hz;  // EMC runs every physics step
+  // The controller's thrust envelope must fit inside what the rotors give.
+  const double n = c.vehicle.rotor_count;
+  p.position.thrust_max_N =
+      std::min(p.position.thrust_max_N, 0.9 * n * c.vehicle.rotor_force_max_N);
+  p.position.thrust_min_N = std::max(p.position.thrust_min_N, n * c.vehicle.rotor_force_min_N);
+  return p;
+}
+
+sim::RigidBodyState initial_state(const FlightConfig& c) {
+  sim::RigidBodyState x0;
+  x0.p_local = c.initial.position_m;
+  x0.v_local = c.initial.velocity_mps;
+  x0.q_local_body =
+      Eigen::Quaterniond(Eigen::AngleAxisd(c.initial.yaw_rad, Eigen::Vector3d::UnitZ()));
+  return x0;
+}
+
+/// The plant is the perturbed vehicle (guidance and control keep the nominal
+/// one), at the initial state with the rotors at hover force.
+sim::Simulator make_plant(const FlightConfig& c) {
+  sim::SimulatorOptions options;
+  options.rate_hz = c.simulation.physics_rate_hz;
+  sim::Simulator plant(c.true_vehicle(), options);
+  plant.set_disturbances(c.disturbances);
+  plant.set_rotor_faults(c.rotor_faults);
+  const model::RotorVector f_hover =
+      model::RotorVector::Constant(c.vehicle.rotor_count, c.vehicle.hover_rotor_force_N());
+  plant.reset(initial_state(c), f_hover, 0.0);
+  return plant;
+}
+
+/// Hands each sample the sensors delivered in the last update to the navigator.
+void feed_navigator(const sim::SensorSuite& s, nav::Navigator& n) {
+  if (s.gyro().fresh) n.imu(s.gyro().t_sample_s, s.gyro().value, s.accel().value);
+  if (s.mag().fresh) n.magnetometer(s.mag().value);
+  if (s.sonar().fresh) n.sonar(s.sonar().t_sample_s, s.sonar().value(0));
+  if (s.gps().fresh) {
+    const auto& y = s.gps().value;
+    nav::GpsFix fix;
+    fix.p_xy_local = y.head<2>();
+    fix.z_local = y(2);
+    fix.v_xy_local = y.tail<2>();
+    n.gps(s.gps().t_sample_s, fix);
+  }
+}
+
+/// Pre-flight stationary alignment: the vehicle held at x0 from -duration_s
+/// to 0; static (TRIAD) attitude from the first accelerometer and
+/// magnetometer samples, then zero-velocity updates.
+void align_on_pad(const sim::RigidBodyState& x0, double gravity_mps2, double duration_s, double dt,
+                  const Eigen::Vector3d& field_local, sim::SensorSuite& s, nav::Navigator& n) {
+  const Eigen::Vector3d f_static =
+      x0.q_local_body.conjugate() * Eigen::Vector3d(0, 0, gravity_mps2);
+  const long long steps = std::llround(duration_s / dt);
+  bool started = false, have_accel = false, have_mag = false;
+  Eigen::Vector3d accel = Eigen::Vector3d::Zero(), mag = Eigen::Vector3d::Zero();
+  const int zupt_every = std::max(1, static_cast<int>(std::lround(kAlignmentUpdatePeriod_s / dt)));
+  for (long long i = 1; i <= steps; ++i) {
+    const double t = -duration_s + static_cast<double>(i) * dt;
+    s.update(t, x0, f_static);
+    if (!started) {
+      if (s.accel().fresh) accel = s.accel().value, have_accel = true;
+      if (s.mag().fresh) mag = s.mag().value, have_mag = true;
+      if (have_accel && have_mag) {
+        n.reset(t, x0.p_local, x0.v_local, nav::align_static(accel, mag, field_local));
+        started = true;
+      }
+      continue;
+    }
+    feed_navigator(s, n);
+    if (i % zupt_every == 0) n.stationary(x0.p_local);
+  }
+  if (!started) n.reset(0.0, x0.p_local, x0.v_local, x0.q_local_body);
+}
+
+/// How far the commanded a_0 lies outside the acceleration bounds and the
+/// step bound against the previous command.
+double plan_step_violation(const guidance::GuidanceBounds& b, const Eigen::Vector3d& a,
+                           const Eigen::Vector3d& a_prev) {
+  double worst = 0.0;
+  worst = std::max(worst, (a - b.accel_max_mps2).maxCoeff());
+  worst = std::max(worst, (b.accel_min_mps2 - a).maxCoeff());
+  worst = std::max(worst, ((a - a_prev).cwiseAbs() - b.accel_step_max_mps2).maxCoeff());
+  return worst;
+}
+
+}  // namespace
+
+FlightLoop::FlightLoop(const FlightConfig& config)
+    : config_(validated(config)),
+      guidance_(make_guidance(config_)),
+      sim_(make_plant(config_)),
+      controller_(controller_params(config_)),
+      flatness_{config_.vehicle.mass_kg, config_.vehicle.gravity_mps2,
+                config_.vehicle.inertia_kgm2},
+      on_estimate_(config_.flies_on_estimate()),
+      sample_time_s_(config_.simulation.sample_time_s),
+      dt_s_(sim_.dt_s()),
+      steps_per_sample_(
+          static_cast<int>(std::lround(sample_time_s_ * config_.simulation.physics_rate_hz))),
+      n_samples_(
+          static_cast<int>(std::ceil(config_.simulation.duration_s / sample_time_s_ - 1e-9))) {
+  result_.target_m = goal_position(config_);
+  start_navigation(sim_.state());
+  auto& S = result_.summary;
+  S.scenario = config_.name;
+  S.method = std::string(guidance_->method());
+  S.min_altitude_m = sim_.state().p_local.z();
+  result_.samples.reserve(static_cast<std::size_t>(n_samples_) + 1);
+  solve_times_us_.reserve(static_cast<std::size_t>(n_samples_) + 1);
+}
+
+/// Sensors and navigation: a stationary alignment on the pad before t = 0
+/// (none for a moving start), else the navigator starts on the initial state.
+void FlightLoop::start_navigation(const sim::RigidBodyState& x0) {
+  if (!config_.sensors) return;
+  const bool moving_start = config_.initial.velocity_mps.norm() > 0.0;
+  const double align_s = moving_start ? 0.0 : config_.navigation.alignment_s;
+  sensors_.emplace(*config_.sensors, -align_s);
+  navigator_.emplace(config_.navigator_params());
+  if (align_s > 0.0) {
+    align_on_pad(x0, config_.vehicle.gravity_mps2, align_s, dt_s_,
+                 config_.sensors->mag.field_local_uT, *sensors_, *navigator_);
+  } else {
+    navigator_->reset(0.0, x0.p_local, x0.v_local, x0.q_local_body);
+  }
+}
+
+bool FlightLoop::step() {
+  if (finished_) return false;
+  SampleRecord rec = observe();
+  guide(rec);
+  const bool final_sample = k_ == n_samples_;
+  if (final_sample) {
+    rec.a_local = a_flown_prev_local_;  // nothing is flown after the final state
+  } else {
+    fly_sample(rec);
+  }
+  log(rec);
+  ++k_;
+  finished_ = final_sample || diverged_;
+  return !finished_;
+}
+
+FlightResult FlightLoop::run(const ProgressFn& progress) {
+  while (step()) {
+    if (progress) progress(sim_.time_s(), config_.simulation.duration_s, solves());
+  }
+  return finish();
+}
+
+/// The true state at t_k and the navigator's estimate of it (the truth when
+/// flying without sensors).
+SampleRecord FlightLoop::observe() const {
+  SampleRecord r;
+  const auto& x = sim_.state();
+  r.t_s = sim_.time_s();
+  r.p_local = x.p_local;
+  r.v_local = x.v_local;
+  const Eigen::Matrix3d R = x.q_local_body.toRotationMatrix();
+  double roll = 0.0, pitch = 0.0;
+  thesis_angles(R.col(2), roll, pitch);
+  r.roll_deg = roll * kRadToDeg;
+  r.pitch_deg = pitch * kRadToDeg;
+  r.yaw_deg = control::yaw_of(R) * kRadToDeg;
+  r.tilt_deg = tilt_deg(R);
+  r.rotor_force_N = sim_.rotor_forces_N();
+  const Eigen::Vector4d w = sim_.allocator().wrench(sim_.rotor_forces_N());
+  r.thrust_N = w[0];
+  r.torque_body_Nm = w.tail<3>();
+  r.disturbance_accel_local_mps2 = controller_.disturbance_accel_local_mps2();
+  r.disturbance_yaw_torque_Nm = controller_.disturbance_yaw_torque_Nm();
+  r.p_est_local = x.p_local;
+  r.v_est_local = x.v_local;
+  r.roll_est_deg = r.roll_deg;
+  r.pitch_est_deg = r.pitch_deg;
+  r.yaw_est_deg = r.yaw_deg;
+  if (navigator_) {
+    const nav::NavState& e = navigator_->state();
+    r.p_est_local = e.p_local;
+    r.v_est_local = e.v_local;
+    const Eigen::Matrix3d Re = e.q_local_body.toRotationMatrix();
+    thesis_angles(Re.col(2), roll, pitch);
+    r.roll_est_deg = roll * kRadToDeg;
+    r.pitch_est_deg = pitch * kRadToDeg;
+    r.yaw_est_deg = control::yaw_of(Re) * kRadToDeg;
+    r.nav_position_error_m = (e.p_local - x.p_local).norm();
+    r.nav_attitude_error_deg =
+        Eigen::AngleAxisd(e.q_local_body.conjugate() * x.q_local_body).angle() * kRadToDeg;
+  }
+  return r;
+}
+
+/// The guidance update at t_k: a_0 and the reference at t_k into the record,
+/// the solver's outcome into the record and the summary's counters.
+void FlightLoop::guide(SampleRecord& rec) {
+  guidance::GuidanceInput in;
+  in.t_s = rec.t_s;
+  in.p_local = on_estimate_ ? rec.p_est_local : rec.p_local;
+  in.v_local = on_estimate_ ? rec.v_est_local : rec.v_local;
+  in.a_prev_local = a_cmd_prev_local_;
+  const guidance::GuidanceStep plan = guidance_->update(in);
+  const guidance::FlatOutputs ref0 = guidance_->reference_at(rec.t_s);
+  rec.p_ref_local = ref0.p_local;
+  rec.v_ref_local = ref0.v_local;
+  rec.a_ref_local = plan.a_cmd_local;
+  control::FlatState fs;
+  if (control::attitude_from_acceleration(flatness_, plan.a_cmd_local, ref0.yaw_rad, fs) ==
+      control::FlatnessStatus::Ok) {
+    rec.roll_ref_deg = fs.roll_rad * kRadToDeg;
+    rec.pitch_ref_deg = fs.pitch_rad * kRadToDeg;
+  }
+  rec.solve_time_us = plan.solve_time_us;
+  rec.iterations = plan.iterations;
+  rec.horizon = plan.horizon;
+  rec.status = plan.status;
+  rec.solved = plan.solved;
+  rec.infeasible = plan.infeasible;
+  rec.fallback_reason = plan.fallback_reason;
+  rec.fallback_action = plan.fallback_action;
+
+  auto& S = result_.summary;
+  if (plan.solved) solve_times_us_.push_back(plan.solve_time_us);
+  if (plan.infeasible) ++S.infeasible_solves;
+  if (plan.retried) ++S.solver_retries;
+  if (plan.status == guidance::GuidanceStatus::kFallback) ++S.fallbacks;
+  S.max_plan_violation =
+      std::max(S.max_plan_violation,
+               plan_step_violation(config_.guidance.bounds, plan.a_cmd_local, a_cmd_prev_local_));
+  a_cmd_prev_local_ = plan.a_cmd_local;
+}
+
+/// The physics steps of one guidance sample, then the acceleration flown over
+/// it (and its bound check). Stops early when the vehicle diverged.
+void FlightLoop::fly_sample(SampleRecord& rec) {
+  for (int j = 0; j < steps_per_sample_ && !diverged_; ++j) {
+    const control::ControlOutput u = control();
+    const model::RotorVector f_cmd = dispatch(u, rec);
+    integrate(f_cmd);
+    sense();
+    navigate();
+    watch();
+  }
+  rec.a_local = (sim_.state().v_local - rec.v_local) / sample_time_s_;
+  auto& S = result_.summary;
+  S.max_bound_violation = std::max(
+      S.max_bound_violation, config_.guidance.bounds.violation(rec.p_local, rec.v_local,
+                                                               rec.a_local, a_flown_prev_local_));
+  a_flown_prev_local_ = rec.a_local;
+}
+
+/// The record joins the log; its state enters the per-sample statistics.
+void FlightLoop::log(const SampleRecord& rec) {
+  auto& S = result_.summary;
+  sq_nav_position_m2_ += rec.nav_position_error_m * rec.nav_position_error_m;
+  sq_nav_attitude_deg2_ += rec.nav_attitude_error_deg * rec.nav_attitude_error_deg;
+  S.nav_position_error_max_m = std::max(S.nav_position_error_max_m, rec.nav_position_error_m);
+  S.nav_attitude_error_max_deg = std::max(S.nav_attitude_error_max_deg, rec.nav_attitude_error_deg);
+  sq_tracking_m2_ += (rec.p_local - rec.p_ref_local).squaredNorm();
+  S.max_abs_roll_deg = std::max(S.max_abs_roll_deg, std::abs(rec.roll_deg));
+  S.max_abs_pitch_deg = std::max(S.max_abs_pitch_deg, std::abs(rec.pitch_deg));
+  result_.samples.push_back(rec);
+}
+
+control::VehicleStateEstimate FlightLoop::estimate() const {
+  if (on_estimate_) {
+    const nav::NavState& e = navigator_->state();
+    return {e.p_local, e.v_local, e.q_local_body, e.w_body};
+  }
+  const auto& x = sim_.state();
+  return {x.p_local, x.v_local, x.q_local_body, x.w_body};
+}
+
+/// The cascade controller on the reference at the current time.
+control::ControlOutput FlightLoop::control() {
+  const guidance::FlatOutputs ref = guidance_->reference_at(sim_.time_s());
+  control::TrajectoryReference tr;
+  tr.position_m = ref.p_local;
+  tr.velocity_mps = ref.v_local;
+  tr.acceleration_mps2 = ref.a_local;
+  tr.jerk_mps3 = ref.jerk_local;
+  tr.snap_mps4 = ref.snap_local;
+  tr.yaw_rad = ref.yaw_rad;
+  return controller_.update(tr, estimate(), dt_s_);
+}
+
+/// Thrust and torques to rotor commands; a saturated allocation is recorded.
+model::RotorVector FlightLoop::dispatch(const control::ControlOutput& u, SampleRecord& rec) {
+  Eigen::Vector4d wrench;
+  wrench << u.thrust_N, u.torque_body_Nm;
+  model::AllocationReport report;
+  const model::RotorVector f_cmd = sim_.allocator().allocate(wrench, &report);
+  if (report.saturated) {
+    rec.saturated = true;
+    result_.summary.saturation_time_s += dt_s_;
+  }
+  return f_cmd;
+}
+
+void FlightLoop::integrate(const model::RotorVector& f_cmd) { sim_.step(f_cmd); }
+
+/// The sensor suite samples the true state after the step.
+void FlightLoop::sense() {
+  if (sensors_) sensors_->update(sim_.time_s(), sim_.state(), sim_.specific_force_body());
+}
+
+void FlightLoop::navigate() {
+  if (sensors_) feed_navigator(*sensors_, *navigator_);
+}
+
+/// Divergence (a non-finite state ends the flight) and the per-step peaks.
+void FlightLoop::watch() {
+  const auto& x = sim_.state();
+  if (!x.p_local.allFinite() || !x.v_local.allFinite() || !x.w_body.allFinite()) {
+    diverged_ = true;
+    return;
+  }
+  auto& S = result_.summary;
+  S.max_tilt_deg = std::max(S.max_tilt_deg, tilt_deg(x.q_local_body.toRotationMatrix()));
+  const auto& f = sim_.rotor_forces_N();
+  S.max_thrust_N = std::max(S.max_thrust_N, f.sum());
+  S.max_rotor_force_N = std::max(S.max_rotor_force_N, f.maxCoeff());
+  S.min_altitude_m = std::min(S.min_altitude_m, x.p_local.z());
+}
+
+FlightResult FlightLoop::finish() {
+  finished_ = true;
+  if (result_.samples.empty()) return std::move(result_);
+  summarise_tracking();
+  summarise_navigation();
+  summarise_solves();
+  auto& S = result_.summary;
+  if (diverged_)
+    S.status = "diverged";
+  else if (S.fallbacks > 0)
+    S.status = "fallback";
+  return std::move(result_);
+}
+
+/// Final error, RMS tracking error, time to target, and the bound check of
+/// the final sample's state (position and velocity).
+void FlightLoop::summarise_tracking() {
+  auto& S = result_.summary;
+  const auto& samples = result_.samples;
+  const SampleRecord& last = samples.back();
+  S.max_bound_violation = std::max(
+      S.max_bound_violation,
+      config_.guidance.bounds.violation(last.p_local, last.v_local, last.a_local, last.a_local));
+  S.steps = static_cast<int>(samples.size());
+  S.final_position_error_m = (last.p_local - result_.target_m).norm();
+  S.rms_tracking_error_m = std::sqrt(sq_tracking_m2_ / static_cast<double>(samples.size()));
+  for (std::size_t i = samples.size(); i-- > 0;) {
+    if ((samples[i].p_local - result_.target_m).norm() > kArrivalTolerance_m) {
+      S.time_to_target_s = i + 1 < samples.size() ? samples[i + 1].t_s : -1.0;
+      break;
+    }
+    if (i == 0) S.time_to_target_s = samples[0].t_s;
+  }
+  S.disturbance_estimation = controller_.disturbance_estimation();
+  S.final_disturbance_accel_local_mps2 = last.disturbance_accel_local_mps2;
+  S.final_disturbance_yaw_torque_Nm = last.disturbance_yaw_torque_Nm;
+}
+
+void FlightLoop::summarise_navigation() {
+  auto& S = result_.summary;
+  S.sensors = sensors_.has_value();
+  S.navigation = on_estimate_ ? "estimated" : "truth";
+  const double n_rec = static_cast<double>(result_.samples.size());
+  S.nav_position_error_rms_m = std::sqrt(sq_nav_position_m2_ / n_rec);
+  S.nav_attitude_error_rms_deg = std::sqrt(sq_nav_attitude_deg2_ / n_rec);
+  if (navigator_) {
+    S.gps_rejected = navigator_->ekf().stats(nav::Correction::kGpsPosition).rejected +
+                     navigator_->ekf().stats(nav::Correction::kGpsVelocity).rejected;
+  }
+}
+
+void FlightLoop::summarise_solves() {
+  auto& t = result_.summary.solve_time;
+  const auto& v = solve_times_us_;
+  t.count = static_cast<int>(v.size());
+  t.median_us = math::percentile(v, 0.5);
+  t.p99_us = math::percentile(v, 0.99);
+  t.max_us = v.empty() ? 0.0 : *std::max_element(v.begin(), v.end());
+}
+
+}  // namespace quadgnc::flight
