@@ -25,9 +25,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const auto ref = quadgnc::guidance::ReferenceTrajectory::from_csv(path);
     for (double t : {-1.0, 0.0, 0.5, 1.0, 10.0, 1e6}) {
       const auto s = ref.evaluate(t);
-      if (!s.position_m.allFinite() || !s.velocity_mps.allFinite() ||
-          !s.acceleration_mps2.allFinite())
-        std::abort();
+      if (!s.p_local.allFinite() || !s.v_local.allFinite() || !s.a_local.allFinite()) std::abort();
     }
   } catch (const quadgnc::InputError&) {
   }

@@ -229,7 +229,7 @@ py::dict simulate(const py::object& wrench, double duration_s, const std::vector
   opt.gravity = gravity;
   opt.ground_contact = ground;
   sim::Simulator simulator(model::borea(), opt);
-  sim::RigidBodyState x0;
+  model::RigidBodyState x0;
   x0.p_local = vec3(position, "position");
   x0.v_local = vec3(velocity, "velocity");
   x0.w_body = vec3(rates, "rates");
@@ -244,7 +244,7 @@ py::dict simulate(const py::object& wrench, double duration_s, const std::vector
   }
   simulator.reset(x0);
   std::vector<double> t;
-  std::vector<sim::RigidBodyState> states;
+  std::vector<model::RigidBodyState> states;
   sim::ReplayOptions ro;
   ro.extra_duration_s = duration_s;
   ro.output_period_s = output_period_s;

@@ -46,7 +46,7 @@ void run(const SimulateArgs& a) {
   opt.ground_contact = !a.no_ground;
   sim::Simulator simulator(model::borea(), opt);
 
-  sim::RigidBodyState s;
+  model::RigidBodyState s;
   s.p_local = vec3(a.position, "--position");
   s.v_local = vec3(a.velocity, "--velocity");
   s.w_body = vec3(a.rates, "--rates");

@@ -30,25 +30,25 @@ double CascadeController::disturbance_yaw_torque_Nm() const noexcept {
   return emc_on_ && emc_.initialised() ? izz_kgm2_ * emc_.yaw_disturbance_radps2() : 0.0;
 }
 
-ControlOutput CascadeController::update(const TrajectoryReference& ref,
-                                        const VehicleStateEstimate& x, double dt_s) noexcept {
+ControlOutput CascadeController::update(const model::ReferenceSample& ref,
+                                        const model::RigidBodyState& x, double dt_s) noexcept {
   ControlOutput out;
   const Eigen::Matrix3d R = x.q_local_body.normalized().toRotationMatrix();
   if (emc_on_) {
     const double yaw = yaw_of(R);
-    if (!emc_.initialised() && x.position_m.allFinite() && x.velocity_mps.allFinite()) {
+    if (!emc_.initialised() && x.p_local.allFinite() && x.v_local.allFinite()) {
       const Eigen::Vector3d w_local = R * x.w_body;
-      emc_.reset(x.position_m, x.velocity_mps, yaw, w_local.z());
+      emc_.reset(x.p_local, x.v_local, yaw, w_local.z());
       torque_emc_.reset(x.w_body);
     }
     if (emc_.initialised()) {
-      emc_.correct(x.position_m, yaw);
+      emc_.correct(x.p_local, yaw);
       torque_emc_.correct(x.w_body);
     }
     out.disturbance_accel_local_mps2 = disturbance_accel_local_mps2();
     out.disturbance_yaw_torque_Nm = disturbance_yaw_torque_Nm();
   }
-  out.position = position_.update(ref, x.position_m, x.velocity_mps, x.q_local_body, dt_s,
+  out.position = position_.update(ref, x.p_local, x.v_local, x.q_local_body, dt_s,
                                   out.disturbance_accel_local_mps2);
   out.attitude = attitude_.update(out.position.q_local_body_des, out.position.w_body_des,
                                   out.position.w_dot_body_des, x.q_local_body, x.w_body);

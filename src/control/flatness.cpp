@@ -51,12 +51,12 @@ FlatnessStatus attitude_from_acceleration(const FlatnessParams& p, const Eigen::
   return FlatnessStatus::Ok;
 }
 
-FlatnessStatus flat_state(const FlatnessParams& p, const FlatReference& r,
+FlatnessStatus flat_state(const FlatnessParams& p, const model::ReferenceSample& r,
                           FlatState& out) noexcept {
-  if (!r.jerk_mps3.allFinite() || !r.snap_mps4.allFinite() || !std::isfinite(r.yaw_rate_radps) ||
+  if (!r.jerk_local.allFinite() || !r.snap_local.allFinite() || !std::isfinite(r.yaw_rate_radps) ||
       !std::isfinite(r.yaw_accel_radps2))
     return FlatnessStatus::InvalidInput;
-  const FlatnessStatus st = attitude_from_acceleration(p, r.acceleration_mps2, r.yaw_rad, out);
+  const FlatnessStatus st = attitude_from_acceleration(p, r.a_local, r.yaw_rad, out);
   if (st != FlatnessStatus::Ok) return st;
   const Eigen::Vector3d b1 = out.R_local_body.col(0);
   const Eigen::Vector3d b2 = out.R_local_body.col(1);
@@ -69,8 +69,8 @@ FlatnessStatus flat_state(const FlatnessParams& p, const FlatReference& r,
   const double b3n = b3.dot(n);
   const double b1c = b1.dot(c1);
   const double sigma = out.thrust_N / p.mass_kg;
-  const Eigen::Vector3d& j = r.jerk_mps3;
-  const Eigen::Vector3d& s = r.snap_mps4;
+  const Eigen::Vector3d& j = r.jerk_local;
+  const Eigen::Vector3d& s = r.snap_local;
   const double psi_d = r.yaw_rate_radps;
   const double psi_dd = r.yaw_accel_radps2;
 
@@ -97,15 +97,14 @@ FlatnessStatus flat_state(const FlatnessParams& p, const FlatReference& r,
   return FlatnessStatus::Ok;
 }
 
-FlatState flat_state_or_throw(const FlatnessParams& p, const FlatReference& r) {
+FlatState flat_state_or_throw(const FlatnessParams& p, const model::ReferenceSample& r) {
   FlatState out;
   switch (flat_state(p, r, out)) {
     case FlatnessStatus::Ok:
       return out;
     case FlatnessStatus::ThrustNotUpward:
-      throw InputError("acceleration_mps2",
-                       "a_z + g must be > 0: the thrust cannot point downwards (a_z = " +
-                           std::to_string(r.acceleration_mps2.z()) + ")");
+      throw InputError("a_local", "a_z + g must be > 0: the thrust cannot point downwards (a_z = " +
+                                      std::to_string(r.a_local.z()) + ")");
     case FlatnessStatus::YawSingular:
       throw InputError("yaw_rad", "attitude singular: thrust horizontal along the yaw normal");
     case FlatnessStatus::InvalidInput:

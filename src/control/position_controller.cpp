@@ -43,26 +43,27 @@ PositionController::PositionController(const PositionControllerParams& p) : para
           "must be finite and > thrust_min_N");
 }
 
-PositionCommand PositionController::update(const TrajectoryReference& ref, const Eigen::Vector3d& p,
-                                           const Eigen::Vector3d& v, const Eigen::Quaterniond& q,
-                                           double dt, const Eigen::Vector3d& d_hat) noexcept {
+PositionCommand PositionController::update(const model::ReferenceSample& ref,
+                                           const Eigen::Vector3d& p, const Eigen::Vector3d& v,
+                                           const Eigen::Quaterniond& q, double dt,
+                                           const Eigen::Vector3d& d_hat) noexcept {
   PositionCommand cmd;
   const auto& par = params_;
   const double m = par.vehicle.mass_kg;
   const double g = par.vehicle.gravity_mps2;
-  const bool finite = ref.position_m.allFinite() && ref.velocity_mps.allFinite() &&
-                      ref.acceleration_mps2.allFinite() && p.allFinite() && v.allFinite() &&
+  const bool finite = ref.p_local.allFinite() && ref.v_local.allFinite() &&
+                      ref.a_local.allFinite() && p.allFinite() && v.allFinite() &&
                       q.coeffs().allFinite() && std::isfinite(dt) && std::isfinite(ref.yaw_rad);
   if (!finite) {
     cmd.status = FlatnessStatus::InvalidInput;
     cmd.thrust_N = std::clamp(m * g, par.thrust_min_N, par.thrust_max_N);
     return cmd;
   }
-  const Eigen::Vector3d e = ref.position_m - p;
+  const Eigen::Vector3d e = ref.p_local - p;
   const Eigen::Vector3d ki = par.gains.ki_per_s3;
   const Eigen::Vector3d a_int = ki.cwiseProduct(integral_);
-  const Eigen::Vector3d a_raw = ref.acceleration_mps2 + par.gains.kp_per_s2.cwiseProduct(e) +
-                                par.gains.kd_per_s.cwiseProduct(ref.velocity_mps - v) + a_int -
+  const Eigen::Vector3d a_raw = ref.a_local + par.gains.kp_per_s2.cwiseProduct(e) +
+                                par.gains.kd_per_s.cwiseProduct(ref.v_local - v) + a_int -
                                 (d_hat.allFinite() ? d_hat : Eigen::Vector3d::Zero().eval());
   cmd.acceleration_raw_mps2 = a_raw;
 
@@ -102,12 +103,12 @@ PositionCommand PositionController::update(const TrajectoryReference& ref, const
     }
   }
 
-  FlatReference fr;
-  fr.acceleration_mps2 = cmd.acceleration_mps2;
+  model::ReferenceSample fr;
+  fr.a_local = cmd.acceleration_mps2;
   fr.yaw_rad = ref.yaw_rad;
   if (par.rate_feedforward) {
-    fr.jerk_mps3 = ref.jerk_mps3;
-    fr.snap_mps4 = ref.snap_mps4;
+    fr.jerk_local = ref.jerk_local;
+    fr.snap_local = ref.snap_local;
     fr.yaw_rate_radps = ref.yaw_rate_radps;
     fr.yaw_accel_radps2 = ref.yaw_accel_radps2;
   }

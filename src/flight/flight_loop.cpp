@@ -46,8 +46,8 @@ control::CascadeParams controller_params(const FlightConfig& c) {
   return p;
 }
 
-sim::RigidBodyState initial_state(const FlightConfig& c) {
-  sim::RigidBodyState x0;
+model::RigidBodyState initial_state(const FlightConfig& c) {
+  model::RigidBodyState x0;
   x0.p_local = c.initial.position_m;
   x0.v_local = c.initial.velocity_mps;
   x0.q_local_body =
@@ -87,8 +87,9 @@ void feed_navigator(const sim::SensorSuite& s, nav::Navigator& n) {
 /// Pre-flight stationary alignment: the vehicle held at x0 from -duration_s
 /// to 0; static (TRIAD) attitude from the first accelerometer and
 /// magnetometer samples, then zero-velocity updates.
-void align_on_pad(const sim::RigidBodyState& x0, double gravity_mps2, double duration_s, double dt,
-                  const Eigen::Vector3d& field_local, sim::SensorSuite& s, nav::Navigator& n) {
+void align_on_pad(const model::RigidBodyState& x0, double gravity_mps2, double duration_s,
+                  double dt, const Eigen::Vector3d& field_local, sim::SensorSuite& s,
+                  nav::Navigator& n) {
   const Eigen::Vector3d f_static =
       x0.q_local_body.conjugate() * Eigen::Vector3d(0, 0, gravity_mps2);
   const long long steps = std::llround(duration_s / dt);
@@ -152,7 +153,7 @@ FlightLoop::FlightLoop(const FlightConfig& config)
 
 /// Sensors and navigation: a stationary alignment on the pad before t = 0
 /// (none for a moving start), else the navigator starts on the initial state.
-void FlightLoop::start_navigation(const sim::RigidBodyState& x0) {
+void FlightLoop::start_navigation(const model::RigidBodyState& x0) {
   if (!config_.sensors) return;
   const bool moving_start = config_.initial.velocity_mps.norm() > 0.0;
   const double align_s = moving_start ? 0.0 : config_.navigation.alignment_s;
@@ -240,7 +241,7 @@ void FlightLoop::guide(SampleRecord& rec) {
   in.v_local = on_estimate_ ? rec.v_est_local : rec.v_local;
   in.a_prev_local = a_cmd_prev_local_;
   const guidance::GuidanceStep plan = guidance_->update(in);
-  const guidance::FlatOutputs ref0 = guidance_->reference_at(rec.t_s);
+  const model::ReferenceSample ref0 = guidance_->reference_at(rec.t_s);
   rec.p_ref_local = ref0.p_local;
   rec.v_ref_local = ref0.v_local;
   rec.a_ref_local = plan.a_cmd_local;
@@ -302,26 +303,14 @@ void FlightLoop::log(const SampleRecord& rec) {
   result_.samples.push_back(rec);
 }
 
-control::VehicleStateEstimate FlightLoop::estimate() const {
-  if (on_estimate_) {
-    const nav::NavState& e = navigator_->state();
-    return {e.p_local, e.v_local, e.q_local_body, e.w_body};
-  }
-  const auto& x = sim_.state();
-  return {x.p_local, x.v_local, x.q_local_body, x.w_body};
+const model::RigidBodyState& FlightLoop::estimate() const {
+  if (on_estimate_) return navigator_->state();
+  return sim_.state();
 }
 
 /// The cascade controller on the reference at the current time.
 control::ControlOutput FlightLoop::control() {
-  const guidance::FlatOutputs ref = guidance_->reference_at(sim_.time_s());
-  control::TrajectoryReference tr;
-  tr.position_m = ref.p_local;
-  tr.velocity_mps = ref.v_local;
-  tr.acceleration_mps2 = ref.a_local;
-  tr.jerk_mps3 = ref.jerk_local;
-  tr.snap_mps4 = ref.snap_local;
-  tr.yaw_rad = ref.yaw_rad;
-  return controller_.update(tr, estimate(), dt_s_);
+  return controller_.update(guidance_->reference_at(sim_.time_s()), estimate(), dt_s_);
 }
 
 /// Thrust and torques to rotor commands; a saturated allocation is recorded.

@@ -114,14 +114,14 @@ bool MpcGuidance::solve_tbvp(const GuidanceInput& in, GuidanceStep& step) {
 bool MpcGuidance::solve_tracking(const GuidanceInput& in, GuidanceStep& step) {
   const int n = config_.formulation.horizon;
   for (int k = 0; k <= n; ++k) {
-    const ReferenceSample r = config_.reference->evaluate(in.t_s + k * f_.Ts_s);
+    const model::ReferenceSample r = config_.reference->evaluate(in.t_s + k * f_.Ts_s);
     if (k >= 1) {
-      f_.pref_m[static_cast<std::size_t>(k)] = r.position_m;
-      f_.vref_mps[static_cast<std::size_t>(k)] = r.velocity_mps;
+      f_.pref_m[static_cast<std::size_t>(k)] = r.p_local;
+      f_.vref_mps[static_cast<std::size_t>(k)] = r.v_local;
     }
     if (k < n) {
       f_.aref_mps2[static_cast<std::size_t>(k)] =
-          config_.use_reference_acceleration ? r.acceleration_mps2 : Eigen::Vector3d::Zero();
+          config_.use_reference_acceleration ? r.a_local : Eigen::Vector3d::Zero();
     }
   }
   f_.t0_s = in.t_s;
@@ -208,8 +208,8 @@ GuidanceStep MpcGuidance::update(const GuidanceInput& in) {
   return step;
 }
 
-FlatOutputs MpcGuidance::reference_at(double t_s) const noexcept {
-  FlatOutputs out;
+model::ReferenceSample MpcGuidance::reference_at(double t_s) const noexcept {
+  model::ReferenceSample out;
   out.yaw_rad = config_.yaw_rad;
   if (holding_) {
     out.p_local = hold_m_;

@@ -211,26 +211,25 @@ double PolynomialPlan::duration_s() const noexcept {
   return std::max({axes_[0].t_f_s, axes_[1].t_f_s, axes_[2].t_f_s});
 }
 
-PolynomialSample PolynomialPlan::sample(double t) const noexcept {
-  PolynomialSample s;
-  s.t_s = t;
+model::ReferenceSample PolynomialPlan::sample(double t) const noexcept {
+  model::ReferenceSample s;
   for (int i = 0; i < 3; ++i) {
     const Vector5d x = evaluate_axis(init_[i], fin_[i], axes_[i], t);
-    s.snap_mps4(i) = x(0);
-    s.jerk_mps3(i) = x(1);
-    s.acceleration_mps2(i) = x(2);
-    s.velocity_mps(i) = x(3);
-    s.position_m(i) = x(4);
+    s.snap_local(i) = x(0);
+    s.jerk_local(i) = x(1);
+    s.a_local(i) = x(2);
+    s.v_local(i) = x(3);
+    s.p_local(i) = x(4);
   }
   return s;
 }
 
-std::vector<PolynomialSample> PolynomialPlan::sample_profile(double ts) const {
+std::vector<model::ReferenceSample> PolynomialPlan::sample_profile(double ts) const {
   if (!(ts > 0.0) || !std::isfinite(ts))
     throw InputError("sample_time_s",
                      "must be positive and finite (got " + std::to_string(ts) + ")");
   const auto n = static_cast<std::size_t>(std::ceil(duration_s() / ts - 1e-9));
-  std::vector<PolynomialSample> out;
+  std::vector<model::ReferenceSample> out;
   out.reserve(n + 1);
   for (std::size_t k = 0; k <= n; ++k) out.push_back(sample(static_cast<double>(k) * ts));
   return out;
@@ -293,8 +292,8 @@ PolynomialEnvelope check_envelope(const PolynomialPlan& plan, const PolynomialBo
   double max_tilt = 0.0;
   for (long k = 0; k <= n; ++k) {
     const double t = std::min(t_end, static_cast<double>(k) * fine_step_s);
-    const PolynomialSample s = plan.sample(t);
-    const Eigen::Vector3d& a = s.acceleration_mps2;
+    const model::ReferenceSample s = plan.sample(t);
+    const Eigen::Vector3d& a = s.a_local;
     e.peak_accel_norm_mps2 = std::max(e.peak_accel_norm_mps2, a.norm());
     e.peak_accel_abs_mps2 = e.peak_accel_abs_mps2.cwiseMax(a.cwiseAbs());
     e.accel_min_mps2 = e.accel_min_mps2.cwiseMin(a);
@@ -302,9 +301,8 @@ PolynomialEnvelope check_envelope(const PolynomialPlan& plan, const PolynomialBo
     for (int i = 0; i < 3; ++i)
       accel_excess =
           std::max({accel_excess, a(i) - bd.accel_max_mps2(i), bd.accel_min_mps2(i) - a(i)});
-    e.peak_velocity_abs_mps =
-        std::max(e.peak_velocity_abs_mps, s.velocity_mps.cwiseAbs().maxCoeff());
-    e.min_z_m = std::min(e.min_z_m, s.position_m.z());
+    e.peak_velocity_abs_mps = std::max(e.peak_velocity_abs_mps, s.v_local.cwiseAbs().maxCoeff());
+    e.min_z_m = std::min(e.min_z_m, s.p_local.z());
     const Eigen::Vector3d u = a + Eigen::Vector3d(0.0, 0.0, g);
     const double un = u.norm();
     e.min_vertical_specific_force_mps2 = std::min(e.min_vertical_specific_force_mps2, u.z());
@@ -315,10 +313,9 @@ PolynomialEnvelope check_envelope(const PolynomialPlan& plan, const PolynomialBo
   e.peak_tilt_deg = max_tilt * 180.0 / M_PI;
   // Per-sample acceleration change at the guidance samples.
   const auto ns = static_cast<long>(std::ceil(t_end / bd.sample_time_s)) + 1;
-  Eigen::Vector3d prev = plan.sample(0.0).acceleration_mps2;
+  Eigen::Vector3d prev = plan.sample(0.0).a_local;
   for (long k = 1; k <= ns; ++k) {
-    const Eigen::Vector3d a =
-        plan.sample(static_cast<double>(k) * bd.sample_time_s).acceleration_mps2;
+    const Eigen::Vector3d a = plan.sample(static_cast<double>(k) * bd.sample_time_s).a_local;
     e.peak_accel_step_mps2 = std::max(e.peak_accel_step_mps2, (a - prev).cwiseAbs().maxCoeff());
     prev = a;
   }

@@ -67,19 +67,14 @@ GuidanceStep PolynomialGuidance::update(const GuidanceInput& in) {
   return step;
 }
 
-FlatOutputs PolynomialGuidance::reference_at(double t_s) const noexcept {
-  FlatOutputs out;
-  out.yaw_rad = config_.yaw_rad;
-  if (!plan_) {
+model::ReferenceSample PolynomialGuidance::reference_at(double t_s) const noexcept {
+  model::ReferenceSample out;
+  if (plan_) {
+    out = plan_->sample(t_s - plan_start_s_);
+  } else {
     out.p_local = hold_m_;
-    return out;
   }
-  const PolynomialSample s = plan_->sample(t_s - plan_start_s_);
-  out.p_local = s.position_m;
-  out.v_local = s.velocity_mps;
-  out.a_local = s.acceleration_mps2;
-  out.jerk_local = s.jerk_mps3;
-  out.snap_local = s.snap_mps4;
+  out.yaw_rad = config_.yaw_rad;
   return out;
 }
 

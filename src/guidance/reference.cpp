@@ -122,25 +122,25 @@ ReferenceTrajectory ReferenceTrajectory::from_csv(const std::string& path) {
   return waypoints(std::move(times), std::move(points));
 }
 
-ReferenceSample ReferenceTrajectory::evaluate(double t_s) const noexcept {
-  ReferenceSample s;
+model::ReferenceSample ReferenceTrajectory::evaluate(double t_s) const noexcept {
+  model::ReferenceSample s;
   switch (type_) {
     case Type::kStep:
-      s.position_m = t_s < step_time_s_ ? initial_m_ : final_m_;
+      s.p_local = t_s < step_time_s_ ? initial_m_ : final_m_;
       break;
     case Type::kWaypoints: {
       if (t_s <= times_s_.front()) {
-        s.position_m = points_m_.front();
+        s.p_local = points_m_.front();
       } else if (t_s >= times_s_.back()) {
-        s.position_m = points_m_.back();
+        s.p_local = points_m_.back();
       } else {
         const auto it = std::upper_bound(times_s_.begin(), times_s_.end(), t_s);
         const auto i = static_cast<std::size_t>(it - times_s_.begin());
         const double t0 = times_s_[i - 1];
         const double t1 = times_s_[i];
         const Eigen::Vector3d slope = (points_m_[i] - points_m_[i - 1]) / (t1 - t0);
-        s.position_m = points_m_[i - 1] + slope * (t_s - t0);
-        s.velocity_mps = slope;
+        s.p_local = points_m_[i - 1] + slope * (t_s - t0);
+        s.v_local = slope;
       }
       break;
     }
@@ -150,10 +150,9 @@ ReferenceSample ReferenceTrajectory::evaluate(double t_s) const noexcept {
       const double sn = std::sin(w * t_s);
       const double cs = std::cos(w * t_s);
       // y = A sin wt cos wt = (A/2) sin 2wt
-      s.position_m = center_m_ + Eigen::Vector3d(A * sn, A * sn * cs, 0.0);
-      s.velocity_mps = Eigen::Vector3d(A * w * cs, A * w * std::cos(2.0 * w * t_s), 0.0);
-      s.acceleration_mps2 =
-          Eigen::Vector3d(-A * w * w * sn, -2.0 * A * w * w * std::sin(2.0 * w * t_s), 0.0);
+      s.p_local = center_m_ + Eigen::Vector3d(A * sn, A * sn * cs, 0.0);
+      s.v_local = Eigen::Vector3d(A * w * cs, A * w * std::cos(2.0 * w * t_s), 0.0);
+      s.a_local = Eigen::Vector3d(-A * w * w * sn, -2.0 * A * w * w * std::sin(2.0 * w * t_s), 0.0);
       break;
     }
   }

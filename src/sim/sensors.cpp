@@ -213,7 +213,7 @@ void SensorSuite::deliver(Channel<N>& ch, double t_s, Reading<N>& out) noexcept 
   }
 }
 
-void SensorSuite::update(double t_s, const RigidBodyState& x,
+void SensorSuite::update(double t_s, const model::RigidBodyState& x,
                          const Eigen::Vector3d& specific_force_body) {
   using S = SensorId;
   const Eigen::Matrix3d R = x.q_local_body.toRotationMatrix();

@@ -55,16 +55,17 @@ Simulator::Simulator(const model::VehicleParams& params, const SimulatorOptions&
   tmp_.resize(np);
   input_.f_cmd.resize(n);
   f_.resize(n);
-  reset(RigidBodyState{});
+  reset(model::RigidBodyState{});
 }
 
-void Simulator::reset(const RigidBodyState& s, double t_s) {
+void Simulator::reset(const model::RigidBodyState& s, double t_s) {
   model::RotorVector f(params_.rotor_count);
   f.setConstant(params_.rotor_force_min_N);
   reset(s, f, t_s);
 }
 
-void Simulator::reset(const RigidBodyState& s, const model::RotorVector& f_rotor_N, double t_s) {
+void Simulator::reset(const model::RigidBodyState& s, const model::RotorVector& f_rotor_N,
+                      double t_s) {
   if (!s.p_local.allFinite()) throw InputError("state.p_local", "must be finite");
   if (!s.v_local.allFinite()) throw InputError("state.v_local", "must be finite");
   if (!s.w_body.allFinite()) throw InputError("state.w_body", "must be finite");

@@ -179,14 +179,14 @@ TEST(AttitudeController, LargeErrorTakesShortRotation) {
 
 namespace {
 // A flat reference with analytic derivatives (for attitude tracking).
-qc::FlatReference flat_ref(double t) {
-  qc::FlatReference r;
+quadgnc::model::ReferenceSample flat_ref(double t) {
+  quadgnc::model::ReferenceSample r;
   const Vector3d amp(2.0, -1.5, 1.0), w(1.3, 0.9, 1.7), ph(0.2, 1.1, -0.4);
   for (int i = 0; i < 3; ++i) {
     const double x = w(i) * t + ph(i);
-    r.acceleration_mps2(i) = amp(i) * std::sin(x);
-    r.jerk_mps3(i) = amp(i) * w(i) * std::cos(x);
-    r.snap_mps4(i) = -amp(i) * w(i) * w(i) * std::sin(x);
+    r.a_local(i) = amp(i) * std::sin(x);
+    r.jerk_local(i) = amp(i) * w(i) * std::cos(x);
+    r.snap_local(i) = -amp(i) * w(i) * w(i) * std::sin(x);
   }
   r.yaw_rad = 0.3 + 0.5 * std::sin(0.7 * t);
   r.yaw_rate_radps = 0.35 * std::cos(0.7 * t);
@@ -232,22 +232,19 @@ qc::PositionControllerParams borea() { return {}; }
 
 TEST(PositionController, OnReferenceCommandsTheFeedforward) {
   qc::PositionController ctl(borea());
-  qc::TrajectoryReference ref;
-  ref.position_m = Vector3d(1, 2, 3);
-  ref.velocity_mps = Vector3d(0.5, -0.2, 0.1);
-  ref.acceleration_mps2 = Vector3d(0.8, -0.6, 0.4);
-  ref.jerk_mps3 = Vector3d(0.1, 0.2, -0.3);
+  quadgnc::model::ReferenceSample ref;
+  ref.p_local = Vector3d(1, 2, 3);
+  ref.v_local = Vector3d(0.5, -0.2, 0.1);
+  ref.a_local = Vector3d(0.8, -0.6, 0.4);
+  ref.jerk_local = Vector3d(0.1, 0.2, -0.3);
   ref.yaw_rad = 0.4;
   qc::FlatState fs;
-  ASSERT_EQ(qc::attitude_from_acceleration({}, ref.acceleration_mps2, 0.4, fs),
-            qc::FlatnessStatus::Ok);
-  const qc::PositionCommand c =
-      ctl.update(ref, ref.position_m, ref.velocity_mps, fs.q_local_body, kDt);
-  EXPECT_LT((c.acceleration_mps2 - ref.acceleration_mps2).norm(), 1e-14);
-  EXPECT_NEAR(c.thrust_N, 1.49 * (ref.acceleration_mps2 + Vector3d(0, 0, kG)).norm(), 1e-12);
+  ASSERT_EQ(qc::attitude_from_acceleration({}, ref.a_local, 0.4, fs), qc::FlatnessStatus::Ok);
+  const qc::PositionCommand c = ctl.update(ref, ref.p_local, ref.v_local, fs.q_local_body, kDt);
+  EXPECT_LT((c.acceleration_mps2 - ref.a_local).norm(), 1e-14);
+  EXPECT_NEAR(c.thrust_N, 1.49 * (ref.a_local + Vector3d(0, 0, kG)).norm(), 1e-12);
   EXPECT_LT(
-      (qc::acceleration_from_attitude({}, c.q_local_body_des, c.thrust_N) - ref.acceleration_mps2)
-          .norm(),
+      (qc::acceleration_from_attitude({}, c.q_local_body_des, c.thrust_N) - ref.a_local).norm(),
       1e-12);
   EXPECT_FALSE(c.tilt_limited);
   EXPECT_FALSE(c.thrust_limited);
@@ -269,7 +266,7 @@ TEST(PositionController, ErrorDecaysAsCriticallyDampedDesign) {
   qc::PositionController ctl(borea());
   PointMass m;
   m.p = Vector3d(-1.0, 0.5, -0.3);  // reference at rest at the origin
-  const qc::TrajectoryReference ref;
+  const quadgnc::model::ReferenceSample ref;
   const double wn = 1.2;
   double worst = 0.0;
   for (int k = 0; k <= 8000; ++k) {
@@ -292,7 +289,7 @@ TEST(PositionController, IntegralRemovesConstantDisturbance) {
     p.gains.ki_per_s3.setConstant(ki);
     qc::PositionController ctl(p);
     PointMass m;
-    const qc::TrajectoryReference ref;
+    const quadgnc::model::ReferenceSample ref;
     for (int k = 0; k < 60000; ++k) {
       const qc::PositionCommand c = ctl.update(ref, m.p, m.v, Quaterniond::Identity(), kDt);
       m.step(c.acceleration_mps2 + d, kDt);
@@ -309,10 +306,10 @@ TEST(PositionController, ClampsTiltAndThrustAndStopsWindup) {
   qc::PositionControllerParams p = borea();
   p.gains.ki_per_s3.setConstant(0.4);
   qc::PositionController ctl(p);
-  qc::TrajectoryReference ref;
+  quadgnc::model::ReferenceSample ref;
   const double m = 1.49;
   // Far sideways: tilt limited to exactly tilt_max, thrust within range.
-  ref.position_m = Vector3d(100.0, -50.0, 0.0);
+  ref.p_local = Vector3d(100.0, -50.0, 0.0);
   for (int k = 0; k < 1000; ++k) {
     const qc::PositionCommand c =
         ctl.update(ref, Vector3d::Zero(), Vector3d::Zero(), Quaterniond::Identity(), kDt);
@@ -323,20 +320,20 @@ TEST(PositionController, ClampsTiltAndThrustAndStopsWindup) {
   }
   EXPECT_EQ(ctl.integral(), Vector3d::Zero());  // conditional integration
   // Far above: thrust max, no horizontal component left.
-  ref.position_m = Vector3d(5.0, 0.0, 100.0);
+  ref.p_local = Vector3d(5.0, 0.0, 100.0);
   qc::PositionCommand c =
       ctl.update(ref, Vector3d::Zero(), Vector3d::Zero(), Quaterniond::Identity(), kDt);
   EXPECT_TRUE(c.thrust_limited);
   EXPECT_NEAR(c.thrust_N, p.thrust_max_N, 1e-12);
   EXPECT_NEAR(m * (c.acceleration_mps2 + Vector3d(0, 0, kG)).norm(), p.thrust_max_N, 1e-9);
   // Far below: thrust min, level.
-  ref.position_m = Vector3d(0.0, 0.0, -100.0);
+  ref.p_local = Vector3d(0.0, 0.0, -100.0);
   c = ctl.update(ref, Vector3d::Zero(), Vector3d::Zero(), Quaterniond::Identity(), kDt);
   EXPECT_TRUE(c.thrust_limited);
   EXPECT_NEAR(c.thrust_N, p.thrust_min_N, 1e-12);
   EXPECT_NEAR(c.tilt_des_rad, 0.0, 1e-12);
   // Both: high and sideways -> thrust max with the horizontal share that fits.
-  ref.position_m = Vector3d(3.0, 0.0, 12.0);
+  ref.p_local = Vector3d(3.0, 0.0, 12.0);
   c = ctl.update(ref, Vector3d::Zero(), Vector3d::Zero(), Quaterniond::Identity(), kDt);
   const Vector3d u = c.acceleration_mps2 + Vector3d(0, 0, kG);
   EXPECT_LE(m * u.norm(), p.thrust_max_N + 1e-9);
@@ -345,7 +342,7 @@ TEST(PositionController, ClampsTiltAndThrustAndStopsWindup) {
 
 TEST(PositionController, ProjectsThrustOnCurrentAttitude) {
   qc::PositionController ctl(borea());
-  const qc::TrajectoryReference ref;  // hover
+  const quadgnc::model::ReferenceSample ref;  // hover
   const Quaterniond tilted(Eigen::AngleAxisd(0.3, Vector3d::UnitX()));
   const qc::PositionCommand c = ctl.update(ref, Vector3d::Zero(), Vector3d::Zero(), tilted, kDt);
   EXPECT_NEAR(c.thrust_N, 1.49 * kG * std::cos(0.3), 1e-12);
@@ -384,16 +381,16 @@ TEST(CascadeController, UpdateIsAllocationFree) {
   qc::CascadeParams p;
   p.position.gains.ki_per_s3.setConstant(0.2);
   qc::CascadeController ctl(p);
-  qc::VehicleStateEstimate x;
-  x.position_m = Vector3d(0.1, -0.2, 0.3);
+  quadgnc::model::RigidBodyState x;
+  x.p_local = Vector3d(0.1, -0.2, 0.3);
   quadgnc::test::AllocationScope scope;
   double sum = 0.0;
   for (int k = 0; k < 1000; ++k) {
-    const qc::FlatReference f = flat_ref(k * kDt);
-    qc::TrajectoryReference r;
-    r.acceleration_mps2 = f.acceleration_mps2;
-    r.jerk_mps3 = f.jerk_mps3;
-    r.snap_mps4 = f.snap_mps4;
+    const quadgnc::model::ReferenceSample f = flat_ref(k * kDt);
+    quadgnc::model::ReferenceSample r;
+    r.a_local = f.a_local;
+    r.jerk_local = f.jerk_local;
+    r.snap_local = f.snap_local;
     r.yaw_rad = f.yaw_rad;
     const qc::ControlOutput u = ctl.update(r, x, kDt);
     sum += u.thrust_N + u.torque_body_Nm.sum();
@@ -405,8 +402,8 @@ TEST(CascadeController, UpdateIsAllocationFree) {
 namespace {
 // Rest-to-rest 10 m per axis in T seconds: p = D (35 s^4 - 84 s^5 + 70 s^6 - 20 s^7),
 // s = t/T (zero velocity, acceleration and jerk at both ends).
-qc::TrajectoryReference septic(double t, double T, const Vector3d& D) {
-  qc::TrajectoryReference r;
+quadgnc::model::ReferenceSample septic(double t, double T, const Vector3d& D) {
+  quadgnc::model::ReferenceSample r;
   const double s = std::clamp(t / T, 0.0, 1.0);
   const double p =
       35 * std::pow(s, 4) - 84 * std::pow(s, 5) + 70 * std::pow(s, 6) - 20 * std::pow(s, 7);
@@ -420,11 +417,11 @@ qc::TrajectoryReference septic(double t, double T, const Vector3d& D) {
       (840 * s - 5040 * s * s + 8400 * std::pow(s, 3) - 4200 * std::pow(s, 4)) / (T * T * T);
   const double sn = (840 - 10080 * s + 25200 * s * s - 16800 * std::pow(s, 3)) / (T * T * T * T);
   const bool moving = t > 0.0 && t < T;
-  r.position_m = D * p;
-  r.velocity_mps = D * v;
-  r.acceleration_mps2 = D * a;
-  r.jerk_mps3 = moving ? Vector3d(D * j) : Vector3d::Zero();
-  r.snap_mps4 = moving ? Vector3d(D * sn) : Vector3d::Zero();
+  r.p_local = D * p;
+  r.v_local = D * v;
+  r.a_local = D * a;
+  r.jerk_local = moving ? Vector3d(D * j) : Vector3d::Zero();
+  r.snap_local = moving ? Vector3d(D * sn) : Vector3d::Zero();
   return r;
 }
 }  // namespace
@@ -441,7 +438,7 @@ TEST(CascadeController, FliesTenMetresOnRigidBodyWithMotorLag) {
   double max_err = 0.0, max_tilt = 0.0;
   for (int k = 0; k < 15000; ++k) {
     const double t = k * kDt;
-    const qc::TrajectoryReference ref = septic(t, 10.0, D);
+    const quadgnc::model::ReferenceSample ref = septic(t, 10.0, D);
     const qc::ControlOutput u = ctl.update(ref, {pm.p, pm.v, att.q, att.w}, kDt);
     const double a_thr = 1.0 - std::exp(-kDt / 0.03);
     thrust += (u.thrust_N - thrust) * a_thr;
@@ -449,7 +446,7 @@ TEST(CascadeController, FliesTenMetresOnRigidBodyWithMotorLag) {
     const Vector3d acc = att.q.toRotationMatrix().col(2) * thrust / 1.49 - Vector3d(0, 0, kG);
     pm.step(acc, kDt);
     rk4(att, tau, kDt);
-    max_err = std::max(max_err, (pm.p - ref.position_m).norm());
+    max_err = std::max(max_err, (pm.p - ref.p_local).norm());
     max_tilt = std::max(max_tilt, std::acos(att.q.toRotationMatrix()(2, 2)));
   }
   EXPECT_LT((pm.p - D).norm(), 0.01);

@@ -27,13 +27,13 @@ struct Traj {
   Vector3d w{1.3, 0.9, 1.7};
   Vector3d ph{0.2, 1.1, -0.4};
   double yaw0 = 0.3, yaw_amp = 0.8, yaw_w = 0.7;
-  qc::FlatReference at(double t) const {
-    qc::FlatReference r;
+  quadgnc::model::ReferenceSample at(double t) const {
+    quadgnc::model::ReferenceSample r;
     for (int i = 0; i < 3; ++i) {
       const double x = w(i) * t + ph(i);
-      r.acceleration_mps2(i) = amp(i) * std::sin(x);
-      r.jerk_mps3(i) = amp(i) * w(i) * std::cos(x);
-      r.snap_mps4(i) = -amp(i) * w(i) * w(i) * std::sin(x);
+      r.a_local(i) = amp(i) * std::sin(x);
+      r.jerk_local(i) = amp(i) * w(i) * std::cos(x);
+      r.snap_local(i) = -amp(i) * w(i) * w(i) * std::sin(x);
     }
     r.yaw_rad = yaw0 + yaw_amp * std::sin(yaw_w * t);
     r.yaw_rate_radps = yaw_amp * yaw_w * std::cos(yaw_w * t);
@@ -154,7 +154,7 @@ TEST(Flatness, RatesAndAngularAccelerationsMatchFiniteDifferences) {
 
 TEST(Flatness, LevelHoverAndPureYawRate) {
   const qc::FlatnessParams p;
-  qc::FlatReference r;
+  quadgnc::model::ReferenceSample r;
   r.yaw_rad = 1.0;
   r.yaw_rate_radps = 0.5;
   r.yaw_accel_radps2 = 0.2;
@@ -175,16 +175,16 @@ TEST(Flatness, FailsClearlyWhenThrustCannotPoint) {
             qc::FlatnessStatus::ThrustNotUpward);
   EXPECT_EQ(qc::attitude_from_acceleration(p, Vector3d(NAN, 0, 0), 0.0, s),
             qc::FlatnessStatus::InvalidInput);
-  qc::FlatReference r;
-  r.acceleration_mps2 = Vector3d(0, 0, -10.0);
+  quadgnc::model::ReferenceSample r;
+  r.a_local = Vector3d(0, 0, -10.0);
   try {
     (void)qc::flat_state_or_throw(p, r);
     FAIL() << "no throw";
   } catch (const quadgnc::InputError& e) {
-    EXPECT_EQ(e.field(), "acceleration_mps2");
+    EXPECT_EQ(e.field(), "a_local");
   }
-  r.acceleration_mps2 = Vector3d::Zero();
-  r.jerk_mps3.x() = INFINITY;
+  r.a_local = Vector3d::Zero();
+  r.jerk_local.x() = INFINITY;
   EXPECT_THROW((void)qc::flat_state_or_throw(p, r), quadgnc::InputError);
   EXPECT_STREQ(qc::to_string(qc::FlatnessStatus::ThrustNotUpward), "thrust_not_upward");
 }

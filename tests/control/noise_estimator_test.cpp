@@ -177,10 +177,10 @@ TEST(EmcCascade, OffIsThePlainCascadeAndOnIsAllocationFree) {
   off.emc.enabled = false;
   qc::CascadeParams on;
   qc::CascadeController c_off(off), c_on(on);
-  qc::TrajectoryReference ref;
-  ref.position_m = Eigen::Vector3d(0.1, -0.2, 1.0);
-  qc::VehicleStateEstimate x;
-  x.position_m = Eigen::Vector3d(0.0, 0.0, 1.05);
+  quadgnc::model::ReferenceSample ref;
+  ref.p_local = Eigen::Vector3d(0.1, -0.2, 1.0);
+  quadgnc::model::RigidBodyState x;
+  x.p_local = Eigen::Vector3d(0.0, 0.0, 1.05);
   // First step: estimates start at zero, so both agree exactly.
   const auto u_off = c_off.update(ref, x, 1e-3);
   quadgnc::test::AllocationScope scope;

@@ -149,10 +149,10 @@ TEST(PolynomialGuidance, ProfileStatesAreDerivativesOfEachOther) {
     const auto m = plan.sample(t - h);
     const auto c = plan.sample(t);
     const auto q = plan.sample(t + h);
-    EXPECT_LT(((q.position_m - m.position_m) / (2 * h) - c.velocity_mps).norm(), 1e-6);
-    EXPECT_LT(((q.velocity_mps - m.velocity_mps) / (2 * h) - c.acceleration_mps2).norm(), 1e-6);
-    EXPECT_LT(((q.acceleration_mps2 - m.acceleration_mps2) / (2 * h) - c.jerk_mps3).norm(), 1e-6);
-    EXPECT_LT(((q.jerk_mps3 - m.jerk_mps3) / (2 * h) - c.snap_mps4).norm(), 1e-6);
+    EXPECT_LT(((q.p_local - m.p_local) / (2 * h) - c.v_local).norm(), 1e-6);
+    EXPECT_LT(((q.v_local - m.v_local) / (2 * h) - c.a_local).norm(), 1e-6);
+    EXPECT_LT(((q.a_local - m.a_local) / (2 * h) - c.jerk_local).norm(), 1e-6);
+    EXPECT_LT(((q.jerk_local - m.jerk_local) / (2 * h) - c.snap_local).norm(), 1e-6);
   }
 }
 
@@ -160,20 +160,21 @@ TEST(PolynomialGuidance, HoldsFinalStateAfterArrival) {
   const qg::PolynomialPlan plan = qg::plan_polynomial(thesis_problem(), {});
   for (double t : {10.0, 10.5, 25.0}) {
     const auto s = plan.sample(t);
-    EXPECT_EQ(s.position_m, Vector3d(10, 10, 10));
-    EXPECT_EQ(s.velocity_mps, Vector3d::Zero());
-    EXPECT_EQ(s.acceleration_mps2, Vector3d::Zero());
-    EXPECT_EQ(s.jerk_mps3, Vector3d::Zero());
-    EXPECT_EQ(s.snap_mps4, Vector3d::Zero());
+    EXPECT_EQ(s.p_local, Vector3d(10, 10, 10));
+    EXPECT_EQ(s.v_local, Vector3d::Zero());
+    EXPECT_EQ(s.a_local, Vector3d::Zero());
+    EXPECT_EQ(s.jerk_local, Vector3d::Zero());
+    EXPECT_EQ(s.snap_local, Vector3d::Zero());
   }
   // Continuity at t_f.
   const auto before = plan.sample(10.0 - 1e-9);
-  EXPECT_LT((before.position_m - Vector3d(10, 10, 10)).norm(), 1e-9);
-  EXPECT_LT(before.velocity_mps.norm(), 1e-9);
+  EXPECT_LT((before.p_local - Vector3d(10, 10, 10)).norm(), 1e-9);
+  EXPECT_LT(before.v_local.norm(), 1e-9);
   const auto prof = plan.sample_profile(0.1);
   ASSERT_EQ(prof.size(), 101u);
-  EXPECT_NEAR(prof[50].t_s, 5.0, 1e-12);
-  EXPECT_EQ(prof[50].position_m, plan.sample(5.0).position_m);
+  EXPECT_EQ(prof[50].p_local, plan.sample(5.0).p_local);
+  EXPECT_EQ(prof[50].v_local, plan.sample(5.0).v_local);
+  EXPECT_EQ(prof.back().p_local, plan.sample(10.0).p_local);
 }
 
 namespace {
@@ -360,7 +361,7 @@ TEST(PolynomialEnvelope, FlagsEachBrokenBound) {
   // Step check at Ts: per-sample change ~ max|jerk| Ts.
   double jmax = 0.0;
   for (double t = 0.0; t <= 10.0; t += 1e-3)
-    jmax = std::max(jmax, plan.sample(t).jerk_mps3.cwiseAbs().maxCoeff());
+    jmax = std::max(jmax, plan.sample(t).jerk_local.cwiseAbs().maxCoeff());
   EXPECT_LE(e0.peak_accel_step_mps2, jmax * 0.1 + 1e-12);
   EXPECT_GE(e0.peak_accel_step_mps2, 0.9 * jmax * 0.1);
 }
@@ -385,7 +386,7 @@ TEST(PolynomialGuidance, SamplingIsAllocationFree) {
   const qg::PolynomialPlan plan = qg::plan_polynomial(thesis_problem(), {});
   quadgnc::test::AllocationScope scope;
   double sum = 0.0;
-  for (int k = 0; k < 2000; ++k) sum += plan.sample(0.01 * k).position_m.sum();
+  for (int k = 0; k < 2000; ++k) sum += plan.sample(0.01 * k).p_local.sum();
   EXPECT_EQ(scope.count(), 0u);
   EXPECT_GT(sum, 0.0);
 }

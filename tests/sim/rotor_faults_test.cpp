@@ -62,7 +62,7 @@ TEST(RotorFaults, WeakRotorDeliversItsFractionAndTorquesTheBody) {
   sim.set_rotor_faults(faults);
   const double fc = 3.0;
   const qmod::RotorVector cmd = qmod::RotorVector::Constant(p.rotor_count, fc);
-  sim.reset(qs::RigidBodyState{}, cmd);
+  sim.reset(quadgnc::model::RigidBodyState{}, cmd);
   for (int k = 0; k < 50; ++k) sim.step(cmd);  // t = 0 .. 0.05: healthy
   EXPECT_DOUBLE_EQ(sim.rotor_forces_N()[1], fc);
   EXPECT_LT(sim.state().w_body.norm(), 1e-12);

@@ -44,8 +44,8 @@ qs::SensorSuiteConfig ideal() {
   return c;
 }
 
-qs::RigidBodyState hover(double z = 1.0) {
-  qs::RigidBodyState x;
+quadgnc::model::RigidBodyState hover(double z = 1.0) {
+  quadgnc::model::RigidBodyState x;
   x.p_local = Vector3d(0, 0, z);
   return x;
 }
@@ -90,7 +90,7 @@ TEST(SpecificForce, HoverFreeFallAndBodyForce) {
   qs::SimulatorOptions o;
   o.ground_contact = false;
   qs::Simulator sim(p, o);
-  qs::RigidBodyState s = hover(5.0);
+  quadgnc::model::RigidBodyState s = hover(5.0);
   s.q_local_body = quadgnc::math::quaternion_from_angles(Vector3d(0.2, -0.1, 0.7));
   sim.reset(s);
   // Free fall: an accelerometer reads zero.
@@ -187,7 +187,8 @@ TEST(Sensors, LatencyDeliversTheValueSampledEarlier) {
   int checked = 0;
   for (int k = 1; k <= 5000; ++k) {
     const double t = k * kDt;
-    qs::RigidBodyState x = hover(1.0 + 0.1 * t);  // a ramp: the value tells the sample time
+    quadgnc::model::RigidBodyState x =
+        hover(1.0 + 0.1 * t);  // a ramp: the value tells the sample time
     x.p_local.x() = t;
     x.w_body = Vector3d(t, 0, 0);
     s.update(t, x, kG);
@@ -259,7 +260,7 @@ TEST(Sensors, StuckRepeatsTheLastValue) {
   int repeated = 0;
   for (int k = 1; k <= 3000; ++k) {
     const double t = k * kDt;
-    qs::RigidBodyState x = hover();
+    quadgnc::model::RigidBodyState x = hover();
     x.w_body = Vector3d(std::sin(t), 0.5 * t, 0);
     s.update(t, x, kG);
     ASSERT_TRUE(s.gyro().fresh);  // a stuck sensor still reports
@@ -284,7 +285,7 @@ TEST(Sensors, SonarOutOfRangeGivesNothing) {
   EXPECT_EQ(fresh, 0);
   // Tilted: the slant range z / cos(tilt).
   qs::SensorSuite s2(c);
-  qs::RigidBodyState x = hover(2.0);
+  quadgnc::model::RigidBodyState x = hover(2.0);
   x.q_local_body = quadgnc::math::quaternion_from_angles(Vector3d(0.3, 0.0, 0.0));
   for (int k = 1; k <= 100; ++k) s2.update(k * kDt, x, kG);
   EXPECT_NEAR(s2.sonar().value(0), 2.0 / std::cos(0.3), 1e-12);
@@ -293,7 +294,7 @@ TEST(Sensors, SonarOutOfRangeGivesNothing) {
 TEST(Sensors, MagnetometerIsTheFieldInBody) {
   auto c = ideal();
   qs::SensorSuite s(c);
-  qs::RigidBodyState x = hover();
+  quadgnc::model::RigidBodyState x = hover();
   x.q_local_body = quadgnc::math::quaternion_from_angles(Vector3d(0.1, -0.2, 2.0));
   for (int k = 1; k <= 20; ++k) s.update(k * kDt, x, kG);
   const Vector3d expected = x.q_local_body.conjugate() * c.mag.field_local_uT;

@@ -57,7 +57,7 @@ TEST(SimulatorProperty, RandomWrenchSchedulesStayFiniteWithUnitQuaternion) {
     }
     const qs::WrenchSchedule schedule(rows);
 
-    qs::RigidBodyState x0;
+    quadgnc::model::RigidBodyState x0;
     x0.p_local = uniform3(rng, -5.0, 5.0);
     x0.p_local.z() = std::abs(x0.p_local.z());
     x0.v_local = uniform3(rng, -3.0, 3.0);
@@ -97,7 +97,7 @@ TEST(SimulatorProperty, RandomRotorCommandsStayFiniteWithUnitQuaternion) {
     // enforces) to 50 ms.
     v.motor_time_constant_s = u01(rng) < 0.3 ? 0.0 : 0.0005 + 0.0495 * u01(rng);
     qs::Simulator sim(v);
-    qs::RigidBodyState x0;
+    quadgnc::model::RigidBodyState x0;
     x0.p_local = {0, 0, 20};
     x0.w_body = uniform3(rng, -5, 5);
     sim.reset(x0);
@@ -130,7 +130,7 @@ TEST(SimulatorProperty, MotorsFasterThanHalfAStepAreRejected) {
   }
   v.motor_time_constant_s = 5e-4;
   qs::Simulator sim(v);
-  qs::RigidBodyState x0;
+  quadgnc::model::RigidBodyState x0;
   x0.p_local = {0, 0, 10};
   sim.reset(x0);
   quadgnc::model::RotorVector f(v.rotor_count);

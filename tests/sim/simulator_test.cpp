@@ -35,7 +35,7 @@ SpinResult torque_free_spin() {
   o.gravity = false;
   o.ground_contact = false;
   qs::Simulator sim(qmod::borea(), o);
-  qs::RigidBodyState s;
+  quadgnc::model::RigidBodyState s;
   s.p_local = Vector3d(0, 0, 10);
   s.q_local_body = quadgnc::math::quaternion_from_angles(Vector3d(0.3, -0.2, 1.0));
   s.w_body = Vector3d(2.0, -1.0, 3.0);
@@ -73,7 +73,7 @@ TEST(Simulator, TorqueFreeSpinConservesEnergyAndMomentum) {
 TEST(Simulator, HoverStaysPut) {
   const auto p = qmod::borea();
   qs::Simulator sim(p);
-  qs::RigidBodyState s;
+  quadgnc::model::RigidBodyState s;
   s.p_local = Vector3d(1.0, -2.0, 5.0);
   s.q_local_body = quadgnc::math::quaternion_from_angles(Vector3d(0, 0, 0.7));
   const auto hover = constant_forces(p, p.hover_rotor_force_N());
@@ -88,7 +88,7 @@ TEST(Simulator, HoverStaysPut) {
 
 TEST(Simulator, FreeFallMatchesClosedForm) {
   qs::Simulator sim(qmod::borea());
-  qs::RigidBodyState s;
+  quadgnc::model::RigidBodyState s;
   s.p_local = Vector3d(0, 0, 200);
   s.v_local = Vector3d(1.0, -0.5, 3.0);
   sim.reset(s);
@@ -104,14 +104,14 @@ TEST(Simulator, ConstantThrustClimbMatchesClosedForm) {
   qs::Simulator sim(p);
   const double f = 5.0;  // per rotor: T = 20 N > m g
   const auto cmd = constant_forces(p, f);
-  sim.reset(qs::RigidBodyState{}, cmd);  // on the ground, rotors spun up
+  sim.reset(quadgnc::model::RigidBodyState{}, cmd);  // on the ground, rotors spun up
   for (int k = 0; k < 3000; ++k) sim.step(cmd);
   const double t = 3.0, a = 4 * f / p.mass_kg - p.gravity_mps2;
   EXPECT_NEAR(sim.state().p_local.z(), 0.5 * a * t * t, 1e-9);
   EXPECT_NEAR(sim.state().v_local.z(), a * t, 1e-10);
   EXPECT_LT(sim.state().p_local.head<2>().norm(), 1e-12);
   // Tilted constant thrust via the wrench entry point: a = R F / m - g e_z.
-  qs::RigidBodyState s;
+  quadgnc::model::RigidBodyState s;
   s.p_local = Vector3d(0, 0, 100);
   s.q_local_body = quadgnc::math::quaternion_from_angles(Vector3d(0.2, -0.1, 0.4));
   sim.reset(s);
@@ -126,7 +126,7 @@ TEST(Simulator, ConstantTorqueAboutPrincipalAxis) {
   qs::SimulatorOptions o;
   o.gravity = false;
   qs::Simulator sim(p, o);
-  sim.reset(qs::RigidBodyState{});
+  sim.reset(quadgnc::model::RigidBodyState{});
   const double tau = 0.01;
   for (int k = 0; k < 2000; ++k) sim.step_wrench(Vector3d::Zero(), Vector3d(0, tau, 0));
   const double t = 2.0, Iyy = p.inertia_kgm2(1, 1);
@@ -142,7 +142,7 @@ TEST(Simulator, MotorLagStepResponse) {
   o.gravity = false;
   o.ground_contact = false;
   qs::Simulator sim(p, o);
-  sim.reset(qs::RigidBodyState{});  // rotors at f_min
+  sim.reset(quadgnc::model::RigidBodyState{});  // rotors at f_min
   const double f0 = p.rotor_force_min_N, fc = 6.0, tau_m = p.motor_time_constant_s;
   const auto cmd = constant_forces(p, fc);
   double worst = 0;
@@ -171,7 +171,7 @@ TEST(Simulator, RotorTorquesFollowTheAllocation) {
   qs::Simulator sim(p, o);
   const Eigen::Vector4d w(14.0, 0.05, 0.0, 0.0);
   const qmod::RotorVector f = sim.allocator().dispatch(w);
-  sim.reset(qs::RigidBodyState{}, f);
+  sim.reset(quadgnc::model::RigidBodyState{}, f);
   for (int k = 0; k < 100; ++k) sim.step(f);
   EXPECT_NEAR(sim.state().w_body.x(), 0.05 / p.inertia_kgm2(0, 0) * 0.1, 1e-6);
   EXPECT_NEAR(sim.state().w_body.y(), 0.0, 1e-12);
@@ -182,14 +182,14 @@ TEST(Simulator, GroundContact) {
   const auto p = qmod::borea();
   qs::Simulator sim(p);
   // Resting on the ground with idle rotors: stays at z = 0 at rest.
-  sim.reset(qs::RigidBodyState{});
+  sim.reset(quadgnc::model::RigidBodyState{});
   const auto idle = constant_forces(p, p.rotor_force_min_N);
   for (int k = 0; k < 1000; ++k) sim.step(idle);
   EXPECT_EQ(sim.state().p_local.z(), 0.0);
   EXPECT_EQ(sim.state().v_local.z(), 0.0);
   EXPECT_TRUE(sim.on_ground());
   // Dropped from 1 m: never below the ground, comes to rest there.
-  qs::RigidBodyState s;
+  quadgnc::model::RigidBodyState s;
   s.p_local = Vector3d(0, 0, 1.0);
   s.v_local = Vector3d(2.0, 0, 0);
   sim.reset(s);
@@ -207,7 +207,7 @@ TEST(Simulator, GroundContact) {
   const auto up = constant_forces(p, 5.0);
   for (int k = 0; k < 1000; ++k) sim.step(up);
   EXPECT_GT(sim.state().p_local.z(), 0.5);
-  EXPECT_THROW(sim.reset(qs::RigidBodyState{Vector3d(0, 0, -1)}), quadgnc::InputError);
+  EXPECT_THROW(sim.reset(quadgnc::model::RigidBodyState{Vector3d(0, 0, -1)}), quadgnc::InputError);
 }
 
 TEST(Simulator, GustAndConstantDisturbance) {
@@ -224,7 +224,7 @@ TEST(Simulator, GustAndConstantDisturbance) {
   g.force_local_N = Vector3d(0, 1.0, 0);
   d.add_gust(g);
   sim.set_disturbances(d);
-  sim.reset(qs::RigidBodyState{});
+  sim.reset(quadgnc::model::RigidBodyState{});
   for (int k = 0; k < 2000; ++k) sim.step_wrench(Vector3d::Zero(), Vector3d::Zero());
   // v_x = F t / m; v_y = integral of the gust = A T / 2 / m.
   EXPECT_NEAR(sim.state().v_local.x(), 0.3 * 2.0 / p.mass_kg, 1e-10);
@@ -246,7 +246,7 @@ TEST(Simulator, GustAndConstantDisturbance) {
 TEST(Simulator, DeterministicAndAllocationFree) {
   const auto p = qmod::borea();
   auto run = [&](qs::Simulator& sim) {
-    qs::RigidBodyState s;
+    quadgnc::model::RigidBodyState s;
     s.p_local = Vector3d(0, 0, 3);
     s.w_body = Vector3d(0.1, -0.2, 0.3);
     sim.reset(s);

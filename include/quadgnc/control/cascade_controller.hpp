@@ -26,6 +26,8 @@
 #include "quadgnc/control/emc_estimator.hpp"
 #include "quadgnc/control/position_controller.hpp"
 #include "quadgnc/control/torque_disturbance_estimator.hpp"
+#include "quadgnc/model/reference_sample.hpp"
+#include "quadgnc/model/rigid_body_state.hpp"
 
 namespace quadgnc::control {
 
@@ -33,14 +35,6 @@ struct CascadeParams {
   PositionControllerParams position;
   AttitudeControllerParams attitude;
   EmcParams emc;
-};
-
-/// Estimated state of the vehicle (local frame, body rates).
-struct VehicleStateEstimate {
-  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
-  Eigen::Vector3d velocity_mps = Eigen::Vector3d::Zero();
-  Eigen::Quaterniond q_local_body = Eigen::Quaterniond::Identity();
-  Eigen::Vector3d w_body = Eigen::Vector3d::Zero();
 };
 
 struct ControlOutput {
@@ -65,7 +59,8 @@ class CascadeController {
   explicit CascadeController(const CascadeParams& params = {});
   /// noexcept, allocation-free. The estimators step once per call at
   /// params.emc.sample_time_s (call at that rate).
-  ControlOutput update(const TrajectoryReference& ref, const VehicleStateEstimate& x,
+  /// x: the measured (true or navigation-estimated) state.
+  ControlOutput update(const model::ReferenceSample& ref, const model::RigidBodyState& x,
                        double dt_s) noexcept;
   /// Clears the integral and restarts the estimators at the next update.
   void reset() noexcept;

@@ -49,11 +49,13 @@
 //
 // Usage:
 //   FlatnessParams fp{.mass_kg = 1.49};
-//   FlatReference r{.acceleration_mps2 = a, .jerk_mps3 = j, .snap_mps4 = s, .yaw_rad = psi};
+//   model::ReferenceSample r{.a_local = a, .jerk_local = j, .snap_local = s, .yaw_rad = psi};
 //   FlatState st;
 //   if (flat_state(fp, r, st) == FlatnessStatus::Ok) { st.thrust_N; st.q_local_body; st.w_body; }
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+
+#include "quadgnc/model/reference_sample.hpp"
 
 namespace quadgnc::control {
 
@@ -63,16 +65,6 @@ struct FlatnessParams {
   double mass_kg = 1.49;
   double gravity_mps2 = 9.81;
   Eigen::Matrix3d inertia_kgm2 = Eigen::Vector3d(17.2e-3, 18.5e-3, 26.75e-3).asDiagonal();
-};
-
-/// Flat outputs at one instant (local frame) and the yaw reference.
-struct FlatReference {
-  Eigen::Vector3d acceleration_mps2 = Eigen::Vector3d::Zero();
-  Eigen::Vector3d jerk_mps3 = Eigen::Vector3d::Zero();
-  Eigen::Vector3d snap_mps4 = Eigen::Vector3d::Zero();
-  double yaw_rad = 0.0;
-  double yaw_rate_radps = 0.0;
-  double yaw_accel_radps2 = 0.0;
 };
 
 enum class FlatnessStatus {
@@ -104,12 +96,13 @@ struct FlatState {
 
 /// Full map: thrust, attitude, rates, angular accelerations, torque.
 /// noexcept, no allocation; on a non-Ok status `out` is left unspecified.
-[[nodiscard]] FlatnessStatus flat_state(const FlatnessParams& p, const FlatReference& ref,
+[[nodiscard]] FlatnessStatus flat_state(const FlatnessParams& p, const model::ReferenceSample& ref,
                                         FlatState& out) noexcept;
 
 /// Throwing convenience: InputError naming "acceleration_mps2" (a_z + g <= 0),
 /// "yaw_rad" (singular) or the non-finite field.
-[[nodiscard]] FlatState flat_state_or_throw(const FlatnessParams& p, const FlatReference& ref);
+[[nodiscard]] FlatState flat_state_or_throw(const FlatnessParams& p,
+                                            const model::ReferenceSample& ref);
 
 /// Inverse map: the centre-of-mass acceleration produced by `thrust_N` along
 /// the body z axis: a = R [0, 0, f]/m - g e_z.

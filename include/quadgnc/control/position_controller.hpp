@@ -50,20 +50,9 @@
 #include <numbers>
 
 #include "quadgnc/control/flatness.hpp"
+#include "quadgnc/model/reference_sample.hpp"
 
 namespace quadgnc::control {
-
-/// Everything the guidance gives the controller at one instant (local frame).
-struct TrajectoryReference {
-  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
-  Eigen::Vector3d velocity_mps = Eigen::Vector3d::Zero();
-  Eigen::Vector3d acceleration_mps2 = Eigen::Vector3d::Zero();
-  Eigen::Vector3d jerk_mps3 = Eigen::Vector3d::Zero();
-  Eigen::Vector3d snap_mps4 = Eigen::Vector3d::Zero();
-  double yaw_rad = 0.0;  ///< flatness.hpp yaw definition (projected body x heading)
-  double yaw_rate_radps = 0.0;
-  double yaw_accel_radps2 = 0.0;
-};
 
 struct PositionGains {
   Eigen::Vector3d kp_per_s2 = Eigen::Vector3d::Constant(1.44);  ///< wn^2, wn = 1.2 rad/s
@@ -109,7 +98,7 @@ class PositionController {
   /// and a hover command. disturbance_local_mps2: D_hat, subtracted from the
   /// command (a non-finite value is ignored).
   PositionCommand update(
-      const TrajectoryReference& ref, const Eigen::Vector3d& p_local,
+      const model::ReferenceSample& ref, const Eigen::Vector3d& p_local,
       const Eigen::Vector3d& v_local, const Eigen::Quaterniond& q_local_body, double dt_s,
       const Eigen::Vector3d& disturbance_local_mps2 = Eigen::Vector3d::Zero()) noexcept;
 

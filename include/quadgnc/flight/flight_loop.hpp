@@ -66,7 +66,7 @@ class FlightLoop {
   }
 
  private:
-  void start_navigation(const sim::RigidBodyState& x0);
+  void start_navigation(const model::RigidBodyState& x0);
 
   // One guidance sample.
   [[nodiscard]] SampleRecord observe() const;
@@ -84,7 +84,7 @@ class FlightLoop {
 
   /// The state guidance and control act on: the truth, or the navigator's
   /// estimate when flying on it.
-  [[nodiscard]] control::VehicleStateEstimate estimate() const;
+  [[nodiscard]] const model::RigidBodyState& estimate() const;
 
   // The summary, from the records and the per-step peaks.
   void summarise_tracking();

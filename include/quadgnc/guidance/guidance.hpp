@@ -12,6 +12,8 @@
 #include <string>
 #include <string_view>
 
+#include "quadgnc/model/reference_sample.hpp"
+
 namespace quadgnc::guidance {
 
 /// The state the guidance plans from (local frame).
@@ -22,16 +24,6 @@ struct GuidanceInput {
   /// Acceleration applied during the previous sample (a_{-1} of the
   /// formulation page; zero at rest).
   Eigen::Vector3d a_prev_local = Eigen::Vector3d::Zero();
-};
-
-/// Flat outputs of the reference at one time (local frame).
-struct FlatOutputs {
-  Eigen::Vector3d p_local = Eigen::Vector3d::Zero();
-  Eigen::Vector3d v_local = Eigen::Vector3d::Zero();
-  Eigen::Vector3d a_local = Eigen::Vector3d::Zero();
-  Eigen::Vector3d jerk_local = Eigen::Vector3d::Zero();
-  Eigen::Vector3d snap_local = Eigen::Vector3d::Zero();
-  double yaw_rad = 0.0;
 };
 
 /// Outcome of one guidance sample.
@@ -71,7 +63,7 @@ class Guidance {
   /// Plans at a guidance sample.
   virtual GuidanceStep update(const GuidanceInput& in) = 0;
   /// Reference at time t >= the last update's t (cheap, allocation-free).
-  [[nodiscard]] virtual FlatOutputs reference_at(double t_s) const noexcept = 0;
+  [[nodiscard]] virtual model::ReferenceSample reference_at(double t_s) const noexcept = 0;
 };
 
 }  // namespace quadgnc::guidance

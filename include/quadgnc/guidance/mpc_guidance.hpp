@@ -83,7 +83,7 @@ class MpcGuidance final : public Guidance {
 
   [[nodiscard]] std::string_view method() const noexcept override;
   GuidanceStep update(const GuidanceInput& in) override;
-  [[nodiscard]] FlatOutputs reference_at(double t_s) const noexcept override;
+  [[nodiscard]] model::ReferenceSample reference_at(double t_s) const noexcept override;
 
   /// The formulation of the last solve and its solver (for `plan`).
   [[nodiscard]] const MpcFormulation& last_formulation() const noexcept { return f_; }

@@ -52,13 +52,15 @@
 //   PolynomialProblem pb;  pb.target_position_m = {10, 10, 10};
 //   PolynomialPlan plan = plan_polynomial(pb, {.t_min_s = 1, .t_max_s = 10});
 //   plan.axis(0).t_f_s, plan.axis(0).coefficients, plan.axis(0).cost;   // 10, C*, J_E
-//   PolynomialSample s = plan.sample(t);          // p, v, a, jerk, snap at t (no allocation)
+//   model::ReferenceSample s = plan.sample(t);          // p, v, a, jerk, snap at t (no allocation)
 //   PolynomialBounds b;  b.mass_kg = 1.49;  b.tilt_max_rad = 0.6;  ...
 //   PolynomialEnvelope e = check_envelope(plan, b);  // e.peak_tilt_deg, e.within_bounds
 #include <Eigen/Core>
 #include <array>
 #include <limits>
 #include <vector>
+
+#include "quadgnc/model/reference_sample.hpp"
 
 namespace quadgnc::guidance {
 
@@ -125,16 +127,6 @@ struct PolynomialProblem {
   Eigen::Vector3d target_acceleration_mps2 = Eigen::Vector3d::Zero();
 };
 
-/// Reference at one time: the flat outputs the controller needs.
-struct PolynomialSample {
-  double t_s = 0.0;
-  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
-  Eigen::Vector3d velocity_mps = Eigen::Vector3d::Zero();
-  Eigen::Vector3d acceleration_mps2 = Eigen::Vector3d::Zero();
-  Eigen::Vector3d jerk_mps3 = Eigen::Vector3d::Zero();
-  Eigen::Vector3d snap_mps4 = Eigen::Vector3d::Zero();
-};
-
 /// Where the time search found its minimum.
 enum class TimeSearchResult { Interior, AtMin, AtMax };
 
@@ -153,10 +145,11 @@ class PolynomialPlan {
   /// Largest t_f of the three axes.
   [[nodiscard]] double duration_s() const noexcept;
   [[nodiscard]] const PolynomialProblem& problem() const noexcept { return problem_; }
-  /// Profiles at time t (t measured from the plan's start; t < 0 is clamped to 0).
-  [[nodiscard]] PolynomialSample sample(double t_s) const noexcept;
+  /// The flat outputs p, v, a, jerk, snap at time t (t measured from the
+  /// plan's start; t < 0 is clamped to 0); the yaw is left zero.
+  [[nodiscard]] model::ReferenceSample sample(double t_s) const noexcept;
   /// Samples at k*Ts, k = 0 .. ceil(duration/Ts) (allocates; setup only).
-  [[nodiscard]] std::vector<PolynomialSample> sample_profile(double sample_time_s) const;
+  [[nodiscard]] std::vector<model::ReferenceSample> sample_profile(double sample_time_s) const;
 
  private:
   PolynomialProblem problem_{};

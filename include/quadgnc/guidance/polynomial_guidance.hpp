@@ -26,7 +26,7 @@ class PolynomialGuidance final : public Guidance {
 
   [[nodiscard]] std::string_view method() const noexcept override { return "polynomial"; }
   GuidanceStep update(const GuidanceInput& in) override;
-  [[nodiscard]] FlatOutputs reference_at(double t_s) const noexcept override;
+  [[nodiscard]] model::ReferenceSample reference_at(double t_s) const noexcept override;
 
   /// The plan, once made (at the first update at or after departure).
   [[nodiscard]] const std::optional<PolynomialPlan>& plan() const noexcept { return plan_; }

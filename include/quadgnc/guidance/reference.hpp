@@ -15,13 +15,9 @@
 #include <string>
 #include <vector>
 
-namespace quadgnc::guidance {
+#include "quadgnc/model/reference_sample.hpp"
 
-struct ReferenceSample {
-  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
-  Eigen::Vector3d velocity_mps = Eigen::Vector3d::Zero();
-  Eigen::Vector3d acceleration_mps2 = Eigen::Vector3d::Zero();
-};
+namespace quadgnc::guidance {
 
 class ReferenceTrajectory {
  public:
@@ -40,7 +36,8 @@ class ReferenceTrajectory {
   /// Reads "t,x,y,z" rows (seconds, metres); errors name the file and line.
   static ReferenceTrajectory from_csv(const std::string& path);
 
-  [[nodiscard]] ReferenceSample evaluate(double t_s) const noexcept;
+  /// Position, velocity and acceleration at t (jerk, snap and yaw zero).
+  [[nodiscard]] model::ReferenceSample evaluate(double t_s) const noexcept;
   [[nodiscard]] Type type() const noexcept { return type_; }
   /// The last point of a step/waypoint reference (figure8: its centre).
   [[nodiscard]] Eigen::Vector3d final_position_m() const noexcept;

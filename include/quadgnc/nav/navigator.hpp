@@ -17,6 +17,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "quadgnc/model/rigid_body_state.hpp"
 #include "quadgnc/nav/ins_ekf.hpp"
 
 namespace quadgnc::nav {
@@ -28,13 +29,11 @@ struct NavigatorParams {
   void validate() const;
 };
 
-/// The estimate the flight layer converts to the controller's input.
-struct NavState {
+/// The estimate: the vehicle's rigid-body state (w_body: the gyro minus its
+/// estimated bias), which guidance and control take as it is, and what the
+/// filter knows besides.
+struct NavState : model::RigidBodyState {
   double t_s = 0.0;
-  Eigen::Vector3d p_local = Eigen::Vector3d::Zero();
-  Eigen::Vector3d v_local = Eigen::Vector3d::Zero();
-  Eigen::Quaterniond q_local_body = Eigen::Quaterniond::Identity();
-  Eigen::Vector3d w_body = Eigen::Vector3d::Zero();  ///< gyro minus estimated bias
   Eigen::Vector3d accel_bias_body = Eigen::Vector3d::Zero();
   Eigen::Vector3d gyro_bias_body = Eigen::Vector3d::Zero();
   /// Error-state variances: p(3) m^2, v(3), attitude(3) rad^2 (body), b_a(3), b_g(3).

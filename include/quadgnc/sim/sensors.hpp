@@ -169,7 +169,8 @@ class SensorSuite {
 
   /// Samples the true state at time t_s (call once per physics step, after
   /// it, with the simulator's specific_force_body()). Allocation-free.
-  void update(double t_s, const RigidBodyState& x, const Eigen::Vector3d& specific_force_body);
+  void update(double t_s, const model::RigidBodyState& x,
+              const Eigen::Vector3d& specific_force_body);
 
   [[nodiscard]] const Reading<3>& accel() const noexcept { return out3_[0]; }
   [[nodiscard]] const Reading<3>& gyro() const noexcept { return out3_[1]; }

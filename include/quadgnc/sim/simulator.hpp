@@ -45,18 +45,12 @@
 #include <Eigen/Geometry>
 
 #include "quadgnc/model/allocation.hpp"
+#include "quadgnc/model/rigid_body_state.hpp"
 #include "quadgnc/model/vehicle_params.hpp"
 #include "quadgnc/sim/disturbance.hpp"
 #include "quadgnc/sim/rotor_faults.hpp"
 
 namespace quadgnc::sim {
-
-struct RigidBodyState {
-  Eigen::Vector3d p_local = Eigen::Vector3d::Zero();
-  Eigen::Vector3d v_local = Eigen::Vector3d::Zero();
-  Eigen::Quaterniond q_local_body = Eigen::Quaterniond::Identity();
-  Eigen::Vector3d w_body = Eigen::Vector3d::Zero();
-};
 
 struct SimulatorOptions {
   double rate_hz = 1000.0;  ///< integration rate; dt = 1 / rate_hz
@@ -77,8 +71,9 @@ class Simulator {
   /// Sets the state and time; rotor forces to f_rotor_N (clamped to the
   /// limits) or, without it, to f_min. Throws InputError when the state is
   /// not finite or q has zero norm (q is normalised).
-  void reset(const RigidBodyState& state, double t_s = 0.0);
-  void reset(const RigidBodyState& state, const model::RotorVector& f_rotor_N, double t_s = 0.0);
+  void reset(const model::RigidBodyState& state, double t_s = 0.0);
+  void reset(const model::RigidBodyState& state, const model::RotorVector& f_rotor_N,
+             double t_s = 0.0);
 
   void set_disturbances(const Disturbances& d) { dist_ = d; }
   [[nodiscard]] const Disturbances& disturbances() const noexcept { return dist_; }
@@ -92,7 +87,7 @@ class Simulator {
   /// One step dt with a body wrench, bypassing the rotors. Allocation-free.
   void step_wrench(const Eigen::Vector3d& force_body_N, const Eigen::Vector3d& torque_body_Nm);
 
-  [[nodiscard]] const RigidBodyState& state() const noexcept { return x_; }
+  [[nodiscard]] const model::RigidBodyState& state() const noexcept { return x_; }
   [[nodiscard]] const model::RotorVector& rotor_forces_N() const noexcept { return f_; }
   [[nodiscard]] double time_s() const noexcept { return t_; }
   [[nodiscard]] double dt_s() const noexcept { return dt_; }
@@ -135,7 +130,7 @@ class Simulator {
   double dt_;
   Disturbances dist_;
   RotorFaults faults_;
-  RigidBodyState x_;
+  model::RigidBodyState x_;
   model::RotorVector f_;
   double t_ = 0.0;
   double t0_ = 0.0;
