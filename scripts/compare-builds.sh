@@ -3,6 +3,7 @@
 # restructuring work, whose results must not move.
 #
 #   scripts/compare-builds.sh OLD_BUILD NEW_BUILD [--repeats N] [--keep DIR]
+#                             [--scenario FILE]...
 #
 # OLD_BUILD and NEW_BUILD are CMake build directories holding
 # apps/quadgnc/quadgnc (or the quadgnc executables themselves).
@@ -14,7 +15,8 @@
 #    warm_mean_iterations). Ignored: every key ending in `_us` (median_us,
 #    p99_us, floor_median_us, floor_p99_us, cold_median_us, warm_median_us,
 #    first_us).
-# 2. Every shipped scenario, scenarios/*.toml of this checkout, flown by both
+# 2. Every shipped scenario, scenarios/*.toml of this checkout (or only the
+#    --scenario files given), flown by both
 #    (`quadgnc run S --out DIR --quiet`):
 #    - summary.json compared exactly, without the wall-clock solve times
 #      (solve_time_us.median, solve_time_us.p99, solve_time_us.max; the solve
@@ -24,13 +26,14 @@
 #    - log.csv compared row by row as text (values are printed with %.9g),
 #      without its comment line and its timing column solve_time_us.
 #    report.html is not compared (it embeds the same data and timings).
+# --keep DIR keeps both builds' outputs in DIR (default: a temporary folder).
 #
 # Prints one line per item, "identical" or "DIFFERENT: <first difference>";
 # exits 1 when anything differs or fails to run, 0 otherwise.
 set -uo pipefail
 
 usage() {
-  echo "usage: $0 OLD_BUILD NEW_BUILD [--repeats N] [--keep DIR]" >&2
+  echo "usage: $0 OLD_BUILD NEW_BUILD [--repeats N] [--keep DIR] [--scenario FILE]..." >&2
   exit 2
 }
 [ $# -ge 2 ] || usage
@@ -38,10 +41,12 @@ old_arg=$1 new_arg=$2
 shift 2
 repeats=3
 keep=""
+scenarios=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --repeats) repeats=${2:?}; shift 2 ;;
     --keep) keep=${2:?}; shift 2 ;;
+    --scenario) scenarios+=("${2:?}"); shift 2 ;;
     *) usage ;;
   esac
 done
@@ -189,7 +194,7 @@ fi
 
 # 2. Shipped scenarios.
 shopt -s nullglob
-scenarios=("$root"/scenarios/*.toml)
+[ ${#scenarios[@]} -gt 0 ] || scenarios=("$root"/scenarios/*.toml)
 [ ${#scenarios[@]} -gt 0 ] || { echo "no scenarios in $root/scenarios" >&2; exit 2; }
 for s in "${scenarios[@]}"; do
   name=$(basename "$s" .toml)
