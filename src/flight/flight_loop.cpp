@@ -235,11 +235,7 @@ SampleRecord FlightLoop::observe() const {
 /// The guidance update at t_k: a_0 and the reference at t_k into the record,
 /// the solver's outcome into the record and the summary's counters.
 void FlightLoop::guide(SampleRecord& rec) {
-  guidance::GuidanceInput in;
-  in.t_s = rec.t_s;
-  in.p_local = on_estimate_ ? rec.p_est_local : rec.p_local;
-  in.v_local = on_estimate_ ? rec.v_est_local : rec.v_local;
-  in.a_prev_local = a_cmd_prev_local_;
+  const guidance::GuidanceInput in{estimate(), rec.t_s, a_cmd_prev_local_};
   const guidance::GuidanceStep plan = guidance_->update(in);
   const model::ReferenceSample ref0 = guidance_->reference_at(rec.t_s);
   rec.p_ref_local = ref0.p_local;

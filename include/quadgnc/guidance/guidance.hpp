@@ -13,14 +13,15 @@
 #include <string_view>
 
 #include "quadgnc/model/reference_sample.hpp"
+#include "quadgnc/model/rigid_body_state.hpp"
 
 namespace quadgnc::guidance {
 
-/// The state the guidance plans from (local frame).
-struct GuidanceInput {
+/// The state the guidance plans from: the vehicle's (true or estimated)
+/// state at t_s, of which the guidance laws use p_local and v_local, and the
+/// previous command.
+struct GuidanceInput : model::RigidBodyState {
   double t_s = 0.0;
-  Eigen::Vector3d p_local = Eigen::Vector3d::Zero();
-  Eigen::Vector3d v_local = Eigen::Vector3d::Zero();
   /// Acceleration applied during the previous sample (a_{-1} of the
   /// formulation page; zero at rest).
   Eigen::Vector3d a_prev_local = Eigen::Vector3d::Zero();
