@@ -142,7 +142,7 @@ FlightLoop::FlightLoop(const FlightConfig& config)
       n_samples_(
           static_cast<int>(std::ceil(config_.simulation.duration_s / sample_time_s_ - 1e-9))) {
   result_.target_m = goal_position(config_);
-  start_navigation(sim_.state());
+  start_navigation(initial_state(config_));
   auto& S = result_.summary;
   S.scenario = config_.name;
   S.method = std::string(guidance_->method());
@@ -167,6 +167,8 @@ void FlightLoop::start_navigation(const model::RigidBodyState& x0) {
   }
 }
 
+/// One guidance sample: observe -> guide -> the physics steps -> log (the
+/// final sample: observe -> guide -> log).
 bool FlightLoop::step() {
   if (finished_) return false;
   SampleRecord rec = observe();
