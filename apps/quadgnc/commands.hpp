@@ -3,9 +3,6 @@
 // subcommand (options and callback) to the application. Errors propagate as
 // exceptions; main() prints one clear line and exits nonzero.
 #include <CLI/CLI.hpp>
-#include <nlohmann/json.hpp>
-
-#include "quadgnc/flight/flight.hpp"
 
 namespace quadgnc::cli {
 
@@ -15,8 +12,5 @@ void add_plan_command(CLI::App& app);
 void add_compare_command(CLI::App& app);
 void add_bench_command(CLI::App& app);
 void add_montecarlo_command(CLI::App& app);
-
-/// `plan --json` content of TBVP / tracking (mpc_plan.cpp).
-nlohmann::json mpc_plan_json(const flight::FlightConfig& config);
 
 }  // namespace quadgnc::cli
