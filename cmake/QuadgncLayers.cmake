@@ -23,7 +23,8 @@ function(quadgnc_layer name)
   endif()
 endfunction()
 
-# quadgnc_layer_tests(NAME) -> executable test_NAME from tests/NAME/*_test.cpp
+# quadgnc_layer_tests(NAME) -> executable test_NAME from tests/NAME/*_test.cpp;
+# the tests of a layer may include its private headers (src/NAME/x.hpp as "NAME/x.hpp").
 function(quadgnc_layer_tests name)
   file(GLOB sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/${name}/*_test.cpp)
   if(NOT sources)
@@ -32,6 +33,7 @@ function(quadgnc_layer_tests name)
   set(target test_${name})
   add_executable(${target} ${sources})
   target_link_libraries(${target} PRIVATE quadgnc_${name} quadgnc_test_support GTest::gtest_main)
+  target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_compile_options(${target} PRIVATE ${QUADGNC_WARNINGS})
   gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60
                        PROPERTIES LABELS ${name}

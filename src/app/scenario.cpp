@@ -9,8 +9,8 @@
 #include <utility>
 
 #include "quadgnc/app/montecarlo.hpp"
-#include "quadgnc/app/toml_reader.hpp"
 #include "quadgnc/error.hpp"
+#include "toml_reader.hpp"
 
 namespace quadgnc::app {
 namespace {

@@ -1,4 +1,4 @@
-#include "quadgnc/app/toml_reader.hpp"
+#include "toml_reader.hpp"
 
 #include <toml++/toml.h>
 

@@ -1,4 +1,4 @@
-#include "quadgnc/app/toml_reader.hpp"
+#include "app/toml_reader.hpp"
 
 #include <gtest/gtest.h>
 

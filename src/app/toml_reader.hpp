@@ -1,5 +1,5 @@
 #pragma once
-// Strict reading of TOML scenario tables.
+// Private to the app layer: strict reading of TOML scenario tables.
 //
 // A TableReader wraps one table and hands out typed values by key. Every key
 // it hands out is marked as used; finish() then rejects any key that was not
