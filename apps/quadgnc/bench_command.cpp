@@ -1,5 +1,5 @@
 // `quadgnc bench [--json] [--problem NAME]... [--repeats N]`: timing suite of
-// the MPC solver over the standard problems (guidance/bench_suite.hpp).
+// the MPC solver over the standard problems (app/bench_suite.hpp).
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "commands.hpp"
-#include "quadgnc/guidance/bench_suite.hpp"
+#include "quadgnc/app/bench_suite.hpp"
 
 namespace quadgnc::cli {
 
@@ -27,10 +27,10 @@ void add_bench_command(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--problem", args->problems, "Run only these problems (repeatable)");
   cmd->callback([args] {
-    guidance::BenchOptions options;
+    app::BenchOptions options;
     options.cold_repeats = args->repeats;
     options.problems = args->problems;
-    const auto results = guidance::run_bench_suite(options);
+    const auto results = app::run_bench_suite(options);
     if (args->json) {
       nlohmann::json problems = nlohmann::json::array();
       for (const auto& r : results) {

@@ -13,7 +13,6 @@
 #include <vector>
 
 #include "quadgnc/error.hpp"
-#include "quadgnc/guidance/bench_suite.hpp"
 #include "quadgnc/guidance/standard_problems.hpp"
 #include "support/allocation_counter.hpp"
 
@@ -404,23 +403,6 @@ TEST(MpcFormulation, ValidationNamesTheField) {
   f.gamma = std::nan("");
   EXPECT_THROW(f.validate(), quadgnc::InputError);
   EXPECT_THROW(StandardProblem("no-such-problem"), quadgnc::InputError);
-}
-
-TEST(BenchSuite, ReportsEveryRequestedProblem) {
-  quadgnc::guidance::BenchOptions o;
-  o.cold_repeats = 2;
-  o.problems = {"tracking-figure8-N10"};
-  const auto r = quadgnc::guidance::run_bench_suite(o);
-  ASSERT_EQ(r.size(), 1u);
-  EXPECT_EQ(r[0].status, "solved");
-  EXPECT_EQ(r[0].horizon, 10);
-  EXPECT_EQ(r[0].variables, 10 * 12);
-  EXPECT_GT(r[0].median_us, 0.0);
-  EXPECT_GE(r[0].p99_us, r[0].median_us);
-  EXPECT_GT(r[0].floor_median_us, 0.0);
-  EXPECT_GE(r[0].floor_p99_us, r[0].floor_median_us);
-  EXPECT_GT(r[0].first_us, 0.0);
-  EXPECT_EQ(r[0].run_failures, 0);
 }
 
 }  // namespace

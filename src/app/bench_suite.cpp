@@ -1,4 +1,4 @@
-#include "quadgnc/guidance/bench_suite.hpp"
+#include "quadgnc/app/bench_suite.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -8,7 +8,11 @@
 #include "quadgnc/guidance/mpc_formulation.hpp"
 #include "quadgnc/guidance/standard_problems.hpp"
 
-namespace quadgnc::guidance {
+namespace quadgnc::app {
+
+using guidance::MpcFormulation;
+using guidance::MpcGuidanceSolver;
+using guidance::StandardProblem;
 
 namespace {
 double quantile(std::vector<double> v, double q) {
@@ -134,4 +138,4 @@ std::vector<BenchResult> run_bench_suite(const BenchOptions& options) {
   return out;
 }
 
-}  // namespace quadgnc::guidance
+}  // namespace quadgnc::app

@@ -1,6 +1,6 @@
 #pragma once
 // Timing suite of the MPC solver over the standard problems
-// (standard_problems.hpp); the data behind `quadgnc bench [--json]`.
+// (guidance/standard_problems.hpp); the data behind `quadgnc bench [--json]`.
 //
 // Per problem:
 //   objective, status, iterations, of the first (cold) solve; objective is J
@@ -33,7 +33,7 @@
 
 #include "quadgnc/opt/mpc_qp.hpp"
 
-namespace quadgnc::guidance {
+namespace quadgnc::app {
 
 struct BenchOptions {
   int cold_repeats = 200;             ///< cold solves of the initial problem (>= 1)
@@ -70,4 +70,4 @@ struct BenchResult {
 /// Runs the suite (single thread). Throws InputError for an unknown problem.
 [[nodiscard]] std::vector<BenchResult> run_bench_suite(const BenchOptions& options = {});
 
-}  // namespace quadgnc::guidance
+}  // namespace quadgnc::app
