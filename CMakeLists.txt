@@ -40,6 +40,7 @@ if(QUADGNC_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+include(GNUInstallDirs)
 include(cmake/QuadgncLayers.cmake)
 
 # Layers of the GNC loop. Each is its own static library and may link only
@@ -61,9 +62,12 @@ set(QUADGNC_PLOTLY_JS "${PROJECT_SOURCE_DIR}/report/node_modules/plotly.js-dist-
     CACHE FILEPATH "plotly.min.js embedded into report.html")
 target_compile_definitions(quadgnc_app PRIVATE QUADGNC_PLOTLY_JS="${QUADGNC_PLOTLY_JS}")
 
-# The umbrella library users link against.
+# The umbrella library users link against: quadgnc::quadgnc, in the tree and
+# in the installed package (cmake --install; find_package(quadgnc)).
 add_library(quadgnc INTERFACE)
 target_link_libraries(quadgnc INTERFACE quadgnc_app)
+add_library(quadgnc::quadgnc ALIAS quadgnc)
+include(cmake/QuadgncPackage.cmake)
 
 add_subdirectory(apps/quadgnc)
 if(QUADGNC_FUZZ)

@@ -2,7 +2,9 @@
 #
 # One static library per layer, built from src/NAME/*.cpp, exporting
 # include/ as its public include directory. A layer with no sources yet is an
-# INTERFACE library so that the tree can grow one layer at a time.
+# INTERFACE library so that the tree can grow one layer at a time. The layer
+# is quadgnc::NAME in the tree and in the installed package (QuadgncPackage.cmake
+# installs every target listed in the global property QUADGNC_LAYER_TARGETS).
 set(QUADGNC_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 
 function(quadgnc_layer name)
@@ -10,17 +12,25 @@ function(quadgnc_layer name)
   file(GLOB sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${name}/*.cpp)
   set(target quadgnc_${name})
   list(TRANSFORM L_DEPS PREPEND quadgnc_ OUTPUT_VARIABLE deps)
+  set(include_dirs $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+                   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   if(sources)
+    set(scope PUBLIC)
     add_library(${target} STATIC ${sources})
-    target_include_directories(${target} PUBLIC ${PROJECT_SOURCE_DIR}/include)
+    target_include_directories(${target} PUBLIC ${include_dirs})
     target_link_libraries(${target} PUBLIC ${deps} Eigen3::Eigen ${L_EXTERNAL})
     target_compile_options(${target} PRIVATE ${QUADGNC_WARNINGS})
     set_target_properties(${target} PROPERTIES POSITION_INDEPENDENT_CODE ON)
   else()
+    set(scope INTERFACE)
     add_library(${target} INTERFACE)
-    target_include_directories(${target} INTERFACE ${PROJECT_SOURCE_DIR}/include)
+    target_include_directories(${target} INTERFACE ${include_dirs})
     target_link_libraries(${target} INTERFACE ${deps} Eigen3::Eigen ${L_EXTERNAL})
   endif()
+  target_compile_features(${target} ${scope} cxx_std_20)
+  set_target_properties(${target} PROPERTIES EXPORT_NAME ${name})
+  add_library(quadgnc::${name} ALIAS ${target})
+  set_property(GLOBAL APPEND PROPERTY QUADGNC_LAYER_TARGETS ${target})
 endfunction()
 
 # quadgnc_layer_tests(NAME) -> executable test_NAME from tests/NAME/*_test.cpp;

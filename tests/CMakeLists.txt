@@ -15,3 +15,17 @@ foreach(script ${cli_tests})
   add_test(NAME cli.${stem} COMMAND bash ${script} $<TARGET_FILE:quadgnc_cli> ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli.${stem} PROPERTIES LABELS cli)
 endforeach()
+
+# The installed package: cmake --install into a fresh prefix, then
+# examples/cpp built against it and run on the thesis TBVP.
+set(package_flags "")
+if(QUADGNC_SANITIZE)
+  set(package_flags "-fsanitize=address,undefined -fno-omit-frame-pointer")
+endif()
+add_test(NAME package.installed_example
+         COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                 -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/package_example
+                 -DCXX_COMPILER=${CMAKE_CXX_COMPILER} -DVERSION=${PROJECT_VERSION}
+                 -DMAX_ERROR_M=0.05 -DCONFIG=$<CONFIG> "-DEXTRA_FLAGS=${package_flags}"
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/package/installed_example.cmake)
+set_tests_properties(package.installed_example PROPERTIES LABELS package TIMEOUT 300)
