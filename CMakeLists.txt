@@ -61,6 +61,14 @@ quadgnc_layer(app      DEPS flight guidance control nav sim opt model math
 set(QUADGNC_PLOTLY_JS "${PROJECT_SOURCE_DIR}/report/node_modules/plotly.js-dist-min/plotly.min.js"
     CACHE FILEPATH "plotly.min.js embedded into report.html")
 target_compile_definitions(quadgnc_app PRIVATE QUADGNC_PLOTLY_JS="${QUADGNC_PLOTLY_JS}")
+# The pages' own HTML, CSS and JavaScript (report/README.md), compiled in.
+include(cmake/EmbedFiles.cmake)
+quadgnc_embed_files(quadgnc_app NAME report_assets NAMESPACE quadgnc::app::assets
+  FILES ${PROJECT_SOURCE_DIR}/report/page.css ${PROJECT_SOURCE_DIR}/report/page.js
+        ${PROJECT_SOURCE_DIR}/report/flight.html ${PROJECT_SOURCE_DIR}/report/flight.js
+        ${PROJECT_SOURCE_DIR}/report/compare.html ${PROJECT_SOURCE_DIR}/report/compare.js
+        ${PROJECT_SOURCE_DIR}/report/campaign.html ${PROJECT_SOURCE_DIR}/report/campaign.css
+        ${PROJECT_SOURCE_DIR}/report/campaign.js)
 
 # The umbrella library users link against: quadgnc::quadgnc, in the tree and
 # in the installed package (cmake --install; find_package(quadgnc)).

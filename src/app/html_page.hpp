@@ -3,9 +3,11 @@
 // flight report, the compare overlay, campaign reports). One self-contained
 // file: plotly.js is inlined, the data travels as a JSON script element, and
 // the page's own script draws the figures and writes a check line that the
-// browser tests read back.
+// browser tests read back. The pages' HTML, CSS and JavaScript are the files
+// of report/ (report/README.md), compiled in as report_assets.hpp.
 #include <nlohmann/json.hpp>
 #include <string>
+#include <string_view>
 
 namespace quadgnc::app::html {
 
@@ -14,13 +16,14 @@ namespace quadgnc::app::html {
 
 /// The pieces of one page. `body` is the HTML between <body> and the data;
 /// `script` is the page's JavaScript (it reads the data from the element
-/// <script type="application/json" id="data">).
+/// <script type="application/json" id="data">). Like the files they come
+/// from, extra_style, body and script are whole lines: each ends in a newline.
 struct Page {
   std::string title;
-  std::string extra_style;  ///< CSS appended to the shared style sheet
-  std::string body;
+  std::string_view extra_style;  ///< CSS appended to the shared style sheet (report/page.css)
+  std::string_view body;
   nlohmann::json data;
-  std::string script;
+  std::string_view script;  ///< runs after report/page.js (window.QG)
 };
 
 /// Writes the page with plotly.min.js from `plotly_js_path` inlined. Throws
