@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets of fuzz/ with clang (ASan + UBSan) in
-# build-fuzz/ and runs each for a bounded time on its corpus fuzz/corpus/<target>/.
+# build-fuzz/ and runs each for a bounded time on its corpus fuzz/corpus/<target>/;
+# fuzz_scenario is seeded with the shipped scenarios/ as well.
 # Usage: scripts/fuzz.sh [seconds per target, default 20]
 # New inputs found while fuzzing go to build-fuzz/corpus/<target>/ (not the
 # committed seeds); a crash leaves build-fuzz/crash-* and fails the script.
@@ -21,12 +22,14 @@ cmake --build "$build" -j"$jobs" --target fuzz_targets
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 for t in "${targets[@]}"; do
-  seeds="$root/fuzz/corpus/$t"
+  # libFuzzer writes new inputs to the first directory only: the seeds stay as they are.
+  seeds=("$root/fuzz/corpus/$t")
+  if [ "$t" = fuzz_scenario ]; then seeds+=("$root/scenarios"); fi
   work="$build/corpus/$t"
   mkdir -p "$work"
   echo "fuzz: $t for ${seconds}s"
   (cd "$build" && "./fuzz/$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
-     -max_len=4096 -print_final_stats=1 "$work" "$seeds" 2>"$build/$t.log") || {
+     -max_len=4096 -print_final_stats=1 "$work" "${seeds[@]}" 2>"$build/$t.log") || {
     echo "fuzz: $t FAILED; last lines of $build/$t.log:"
     tail -n 40 "$build/$t.log"
     exit 1
