@@ -11,6 +11,9 @@ if [ "${1:-}" = "--sanitize" ]; then
   export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
   ctest --test-dir "$root/build-asan" --output-on-failure -j "$(nproc)" --timeout 600
 else
-  "$root/scripts/build.sh" "$root/build"
+  # Tests, benchmarks and Python back to their defaults (on), whatever
+  # scripts/main.sh left in build/'s cache.
+  "$root/scripts/build.sh" "$root/build" \
+    -UQUADGNC_BUILD_TESTS -UQUADGNC_BUILD_BENCH -UQUADGNC_BUILD_PYTHON
   ctest --test-dir "$root/build" --output-on-failure -j "$(nproc)" --timeout 600
 fi
