@@ -15,7 +15,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     const quadgnc::flight::FlightConfig config =
         quadgnc::app::parse_scenario(text, "fuzz.toml", "/nonexistent");
-    (void)quadgnc::app::parse_montecarlo_settings(text, "fuzz.toml");
+    (void)quadgnc::app::parse_montecarlo_config(text, "fuzz.toml");
     // Building the guidance runs the cross-field checks the parser leaves to
     // the flight layer (csv references cannot be read from /nonexistent).
     if (config.guidance.reference.type != "csv") (void)quadgnc::flight::make_guidance(config);

@@ -50,7 +50,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   dims.nx = in.ConsumeIntegralInRange<int>(-1, 4);
   dims.nu = in.ConsumeIntegralInRange<int>(-1, 3);
   dims.n_terminal = in.ConsumeIntegralInRange<int>(-1, 5);
-  quadgnc::opt::MpcQpOptions opt;
+  quadgnc::opt::MpcQpConfig opt;
   opt.max_iterations = in.ConsumeIntegralInRange<int>(-5, 40);
   if (in.ConsumeBool()) opt.time_limit_us = any_double(in);
   if (in.ConsumeBool()) opt.tol_primal = any_double(in);

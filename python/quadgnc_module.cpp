@@ -28,7 +28,7 @@
 #include "quadgnc/app/scenario.hpp"
 #include "quadgnc/error.hpp"
 #include "quadgnc/flight/flight.hpp"
-#include "quadgnc/model/vehicle_params.hpp"
+#include "quadgnc/model/vehicle_config.hpp"
 #include "quadgnc/sim/simulator.hpp"
 #include "quadgnc/sim/wrench_schedule.hpp"
 
@@ -224,7 +224,7 @@ py::dict simulate(const py::object& wrench, double duration_s, const std::vector
     }
   }
   const sim::WrenchSchedule schedule(std::move(rows));
-  sim::SimulatorOptions opt;
+  sim::SimulatorConfig opt;
   opt.rate_hz = rate_hz;
   opt.gravity = gravity;
   opt.ground_contact = ground;
@@ -245,7 +245,7 @@ py::dict simulate(const py::object& wrench, double duration_s, const std::vector
   simulator.reset(x0);
   std::vector<double> t;
   std::vector<model::RigidBodyState> states;
-  sim::ReplayOptions ro;
+  sim::ReplayConfig ro;
   ro.extra_duration_s = duration_s;
   ro.output_period_s = output_period_s;
   sim::replay(simulator, schedule, ro, [&](const sim::Simulator& sm) {

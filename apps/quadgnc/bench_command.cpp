@@ -27,7 +27,7 @@ void add_bench_command(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--problem", args->problems, "Run only these problems (repeatable)");
   cmd->callback([args] {
-    app::BenchOptions options;
+    app::BenchConfig options;
     options.cold_repeats = args->repeats;
     options.problems = args->problems;
     const auto results = app::run_bench_suite(options);
@@ -38,7 +38,7 @@ void add_bench_command(CLI::App& app) {
                             {"horizon", r.horizon},
                             {"variables", r.variables},
                             {"constraints", r.constraints},
-                            {"status", r.status},
+                            {"status", opt::ToString(r.status)},
                             {"objective", r.objective},
                             {"iterations", r.iterations},
                             {"median_us", r.median_us},
@@ -64,8 +64,8 @@ void add_bench_command(CLI::App& app) {
       std::cout << fmt::format(
           "{:<26} {:>4} {:>5} {:>5} {:>10} {:>13.6e} {:>4} {:>4} {:>9.1f} {:>9.1f} {:>8.2f}x "
           "{:>9.1f} {:>9.1f} {:>9.1f}\n",
-          r.name, r.horizon, r.variables, r.constraints, r.status, r.objective, r.iterations,
-          r.active_set_rows, r.median_us, r.p99_us,
+          r.name, r.horizon, r.variables, r.constraints, opt::ToString(r.status), r.objective,
+          r.iterations, r.active_set_rows, r.median_us, r.p99_us,
           r.floor_p99_us / std::max(r.floor_median_us, 1e-9), r.cold_median_us, r.warm_median_us,
           r.first_us);
     }

@@ -23,7 +23,7 @@ void add_montecarlo_command(CLI::App& app) {
   struct Options {
     std::string scenario;
     std::string out = "montecarlo";
-    app::CampaignOptions campaign;
+    app::CampaignConfig campaign;
     std::optional<double> wind_max_n;
     std::optional<int> replay;
     bool quiet = false;
@@ -51,7 +51,7 @@ void add_montecarlo_command(CLI::App& app) {
   cmd->add_flag("--quiet", o->quiet, "Print nothing on success");
   cmd->callback([o] {
     const flight::FlightConfig config = app::load_scenario(o->scenario);
-    app::MonteCarloSettings settings = app::load_montecarlo_settings(o->scenario);
+    app::MonteCarloConfig settings = app::load_montecarlo_config(o->scenario);
     if (o->wind_max_n) {
       settings.wind_force_max_N = *o->wind_max_n;
       if (settings.wind_force_min_N > *o->wind_max_n) {

@@ -8,7 +8,7 @@
 
 #include "commands.hpp"
 #include "quadgnc/error.hpp"
-#include "quadgnc/model/vehicle_params.hpp"
+#include "quadgnc/model/vehicle_config.hpp"
 #include "quadgnc/sim/simulator.hpp"
 #include "quadgnc/sim/wrench_schedule.hpp"
 
@@ -40,7 +40,7 @@ void run(const SimulateArgs& a) {
   if (!in) throw InputError("--wrench", "cannot open '" + a.wrench_path + "'");
   const sim::WrenchSchedule schedule = sim::WrenchSchedule::parse(in, a.wrench_path);
 
-  sim::SimulatorOptions opt;
+  sim::SimulatorConfig opt;
   opt.rate_hz = a.rate_hz;
   opt.gravity = !a.no_gravity;
   opt.ground_contact = !a.no_ground;
@@ -64,7 +64,7 @@ void run(const SimulateArgs& a) {
   if (!out) throw InputError("--out", "cannot write '" + a.out_path + "'");
   out.precision(12);
   out << "t,px,py,pz,vx,vy,vz,qw,qx,qy,qz,wx,wy,wz\n";
-  sim::ReplayOptions ro;
+  sim::ReplayConfig ro;
   ro.extra_duration_s = a.duration_s;
   ro.output_period_s = 0.01;
   sim::replay(simulator, schedule, ro, [&out](const sim::Simulator& sm) {

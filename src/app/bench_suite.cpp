@@ -61,7 +61,7 @@ double timed_solve(MpcGuidanceSolver& s, const MpcFormulation& f, bool warm) {
 }
 
 // Receding-horizon run; returns solve times, counts failures and iterations.
-std::vector<double> run(const StandardProblem& sp, const opt::MpcQpOptions& o, bool warm,
+std::vector<double> run(const StandardProblem& sp, const opt::MpcQpConfig& o, bool warm,
                         int& solves, int& failures, double& mean_it) {
   MpcFormulation f = sp.initial();
   MpcGuidanceSolver s;
@@ -82,7 +82,7 @@ std::vector<double> run(const StandardProblem& sp, const opt::MpcQpOptions& o, b
 }
 }  // namespace
 
-std::vector<BenchResult> run_bench_suite(const BenchOptions& options) {
+std::vector<BenchResult> run_bench_suite(const BenchConfig& options) {
   if (options.cold_repeats < 1) throw InputError("bench.cold_repeats", "must be >= 1");
   options.solver.check();
   const std::vector<std::string> names =
@@ -102,7 +102,7 @@ std::vector<BenchResult> run_bench_suite(const BenchOptions& options) {
     // over the cold_repeats solves after it, as a receding-horizon loop
     // sees them.
     r.first_us = timed_solve(s, f, false);
-    r.status = opt::ToString(s.summary().status);
+    r.status = s.summary().status;
     r.objective = s.objective();
     r.iterations = s.summary().iterations;
     r.active_set_rows = s.summary().active_set_rows;

@@ -25,7 +25,7 @@ std::vector<flight::FlightConfig> compare_configs(const flight::FlightConfig& ba
   tbvp.name = base.name + "/tbvp";
   if (base.guidance.method != GuidanceMethod::kTbvp) {
     tbvp.guidance.method = GuidanceMethod::kTbvp;
-    tbvp.guidance.mpc = flight::MpcSettings{};
+    tbvp.guidance.mpc = flight::MpcConfig{};
     tbvp.guidance.mpc.preset = "thesis-tbvp";
     // A free-final-time scenario: the TBVP flies in the polynomial's optimal
     // time (rounded up to a whole sample), so both move in the same time.
@@ -46,13 +46,13 @@ std::vector<flight::FlightConfig> compare_configs(const flight::FlightConfig& ba
   track.name = base.name + "/tracking";
   if (base.guidance.method != GuidanceMethod::kTracking) {
     track.guidance.method = GuidanceMethod::kTracking;
-    track.guidance.mpc = flight::MpcSettings{};
+    track.guidance.mpc = flight::MpcConfig{};
     track.guidance.mpc.preset = "thesis-tracking";
     track.guidance.mpc.rho = 100.0;
     track.guidance.mpc.gamma = 1.0;
     track.guidance.mpc.gamma_a = 1.0;
     track.guidance.mpc.horizon = 150;
-    track.guidance.reference = flight::ReferenceSettings{};
+    track.guidance.reference = flight::ReferenceConfig{};
     track.guidance.reference.type = "step";
     track.guidance.reference.step_time_s = base.target.departure_time_s;
     track.guidance.reference.step_position_m = base.target.position_m;

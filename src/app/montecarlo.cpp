@@ -58,7 +58,7 @@ const char* to_string(DispersionDistribution d) {
 
 }  // namespace
 
-void MonteCarloSettings::validate() const {
+void MonteCarloConfig::validate() const {
   check_non_negative(mass_rel, "mass_rel");
   check_non_negative(inertia_rel, "inertia_rel");
   check_non_negative(wind_force_min_N, "wind_force_min_n");
@@ -91,7 +91,7 @@ std::uint64_t run_seed(std::uint64_t campaign_seed, int run) noexcept {
                     (static_cast<std::uint64_t>(run) + 1ULL) * 0x9e3779b97f4a7c15ULL);
 }
 
-DispersionDraw draw_dispersion(const MonteCarloSettings& s, std::uint64_t seed) {
+DispersionDraw draw_dispersion(const MonteCarloConfig& s, std::uint64_t seed) {
   std::mt19937_64 rng(seed);
   DispersionDraw d;
   // Fixed draw order: the meaning of a seed must not change silently.
@@ -139,7 +139,7 @@ flight::FlightConfig apply_dispersion(const flight::FlightConfig& nominal,
 }
 
 flight::FlightConfig run_config(const flight::FlightConfig& nominal,
-                                const MonteCarloSettings& settings, const DispersionDraw& draw) {
+                                const MonteCarloConfig& settings, const DispersionDraw& draw) {
   flight::FlightConfig c = apply_dispersion(nominal, draw);
   if (!settings.wall_clock_budgets) {
     c.guidance.mpc.update_budget_us = 0.0;
@@ -148,14 +148,14 @@ flight::FlightConfig run_config(const flight::FlightConfig& nominal,
   return c;
 }
 
-bool run_succeeded(const flight::FlightSummary& s, const MonteCarloSettings& settings) {
+bool run_succeeded(const flight::FlightSummary& s, const MonteCarloConfig& settings) {
   return s.status != "diverged" && std::isfinite(s.final_position_error_m) &&
          s.final_position_error_m < settings.success_final_error_m &&
          s.min_altitude_m >= settings.success_min_altitude_m;
 }
 
-CampaignResult run_campaign(const flight::FlightConfig& nominal, const MonteCarloSettings& settings,
-                            const CampaignOptions& options, const CampaignProgressFn& progress) {
+CampaignResult run_campaign(const flight::FlightConfig& nominal, const MonteCarloConfig& settings,
+                            const CampaignConfig& options, const CampaignProgressFn& progress) {
   settings.validate();
   if (options.runs < 1 || options.runs > kMaxRuns) {
     throw InputError("--runs", fmt::format("must be in [1, {}], got {}", kMaxRuns, options.runs));
@@ -183,7 +183,7 @@ CampaignResult run_campaign(const flight::FlightConfig& nominal, const MonteCarl
     r.draw = draw_dispersion(settings, r.seed);
     try {
       const flight::FlightConfig c = run_config(nominal, settings, r.draw);
-      const model::VehicleParams flown = c.true_vehicle();
+      const model::VehicleConfig flown = c.true_vehicle();
       r.mass_kg = flown.mass_kg;
       r.inertia_diag_kgm2 = flown.inertia_kgm2.diagonal();
       r.summary = flight::fly(c).summary;
@@ -282,8 +282,8 @@ void write_runs_csv(const std::string& path, const CampaignResult& result) {
 using math::percentile;
 
 nlohmann::json campaign_summary_json(const flight::FlightConfig& nominal,
-                                     const MonteCarloSettings& settings,
-                                     const CampaignOptions& options, const CampaignResult& result) {
+                                     const MonteCarloConfig& settings,
+                                     const CampaignConfig& options, const CampaignResult& result) {
   using nlohmann::json;
   const auto& runs = result.runs;
   int successes = 0, errors = 0, diverged = 0, with_fallback = 0;
@@ -344,8 +344,8 @@ nlohmann::json campaign_summary_json(const flight::FlightConfig& nominal,
   return j;
 }
 
-void write_campaign_outputs(const flight::FlightConfig& nominal, const MonteCarloSettings& settings,
-                            const CampaignOptions& options, const CampaignResult& result,
+void write_campaign_outputs(const flight::FlightConfig& nominal, const MonteCarloConfig& settings,
+                            const CampaignConfig& options, const CampaignResult& result,
                             const std::string& out_dir, const std::string& field) {
   std::error_code ec;
   std::filesystem::create_directories(out_dir, ec);

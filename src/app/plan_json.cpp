@@ -74,7 +74,7 @@ nlohmann::json mpc_plan_json(const flight::FlightConfig& config) {
   j["method"] = std::string(g.method());
   j["preset"] = config.guidance.mpc.preset;
   j["horizon"] = step.horizon;
-  j["status"] = std::string(step.solver_status);
+  j["status"] = opt::ToString(step.solver_status);
   j["guidance_status"] = guidance::to_string(step.status);
   j["iterations"] = step.iterations;
   j["solve_time_us"] = step.solve_time_us;

@@ -32,7 +32,7 @@ std::optional<Eigen::Vector3d> vec3_or_scalar(TableReader& t, std::string_view k
   return t.vec3(key);
 }
 
-void read_vehicle(TableReader t, model::VehicleParams& v) {
+void read_vehicle(TableReader t, model::VehicleConfig& v) {
   v.mass_kg = t.number("mass_kg", v.mass_kg, NumberCheck::kPositive);
   if (t.has("inertia_kgm2")) {
     const auto values = t.numbers("inertia_kgm2").value();
@@ -86,7 +86,7 @@ int axis_index(TableReader& t, std::string_view key, const std::string& name) {
   t.fail(key, "axis names must be \"x\", \"y\" or \"z\", got \"" + name + "\"");
 }
 
-void read_guidance(TableReader t, flight::GuidanceSettings& g) {
+void read_guidance(TableReader t, flight::GuidanceConfig& g) {
   const std::string method = t.string("method", "polynomial", {"polynomial", "tbvp", "tracking"});
   g.method = method == "tbvp"       ? flight::GuidanceMethod::kTbvp
              : method == "tracking" ? flight::GuidanceMethod::kTracking
@@ -160,7 +160,7 @@ void check_above_floor(TableReader& t, std::string_view key, const Eigen::Vector
   }
 }
 
-void read_reference(TableReader t, flight::ReferenceSettings& r, const std::string& base_dir,
+void read_reference(TableReader t, flight::ReferenceConfig& r, const std::string& base_dir,
                     double z_min_m) {
   r.type = t.string("type", r.type, {"step", "waypoints", "figure8", "csv"});
   if (r.type == "step") {
@@ -225,7 +225,7 @@ void read_disturbances(TableReader t, sim::Disturbances& d, flight::ModelErrors&
   if (auto f = t.vec3("force_local_n")) d.constant_force_local_N = *f;
   if (auto m = t.vec3("torque_body_nm")) d.constant_torque_body_Nm = *m;
   if (auto gusts = t.table("random_gusts"); gusts.present()) {
-    sim::RandomGustOptions o;
+    sim::RandomGustConfig o;
     o.seed = static_cast<std::uint64_t>(gusts.integer("seed", 1, 0, INT64_MAX));
     o.count = static_cast<int>(gusts.integer("count", o.count, 0, sim::Disturbances::kMaxGusts));
     o.start_min_s = gusts.number("start_min_s", o.start_min_s, NumberCheck::kNonNegative);
@@ -248,7 +248,7 @@ void read_disturbances(TableReader t, sim::Disturbances& d, flight::ModelErrors&
   t.finish();
 }
 
-void read_control(TableReader t, control::CascadeParams& c) {
+void read_control(TableReader t, control::CascadeConfig& c) {
   auto& pos = c.position;
   const double wn = t.number("position_wn_radps", 1.2, NumberCheck::kPositive);
   const double zeta = t.number("position_zeta", 1.0, NumberCheck::kPositive);
@@ -396,7 +396,7 @@ void read_faults(TableReader t, std::optional<sim::SensorSuiteConfig>& sensors,
   t.finish();
 }
 
-void read_navigation(TableReader t, flight::NavigationSettings& n) {
+void read_navigation(TableReader t, flight::NavigationConfig& n) {
   if (auto mode = t.string("mode")) {
     if (*mode != "estimated" && *mode != "truth") {
       t.fail("mode", "must be \"estimated\" or \"truth\", got \"" + *mode + "\"");
@@ -434,7 +434,7 @@ void read_navigation(TableReader t, flight::NavigationSettings& n) {
   t.finish();
 }
 
-void read_montecarlo(TableReader t, MonteCarloSettings& m) {
+void read_montecarlo(TableReader t, MonteCarloConfig& m) {
   const std::string dist = t.string("distribution", "uniform", {"uniform", "gaussian"});
   m.distribution =
       dist == "gaussian" ? DispersionDistribution::kGaussian : DispersionDistribution::kUniform;
@@ -506,7 +506,7 @@ flight::FlightConfig parse_scenario(std::string_view toml_text, const std::strin
   read_faults(root.table("faults"), c.sensors, c.rotor_faults, c.disturbances);
   read_navigation(root.table("navigation"), c.navigation);
   {  // Checked here too, so that a bad [montecarlo] fails `run` as well.
-    MonteCarloSettings unused;
+    MonteCarloConfig unused;
     read_montecarlo(root.table("montecarlo"), unused);
   }
 
@@ -524,20 +524,20 @@ flight::FlightConfig load_scenario(const std::string& path) {
   return parse_scenario(buffer.str(), path, dir.empty() ? "." : dir.string());
 }
 
-MonteCarloSettings parse_montecarlo_settings(std::string_view toml_text,
-                                             const std::string& source_name) {
+MonteCarloConfig parse_montecarlo_config(std::string_view toml_text,
+                                         const std::string& source_name) {
   TomlDocument doc = TomlDocument::from_string(toml_text, source_name);
-  MonteCarloSettings m;
+  MonteCarloConfig m;
   read_montecarlo(doc.root().table("montecarlo"), m);
   return m;
 }
 
-MonteCarloSettings load_montecarlo_settings(const std::string& path) {
+MonteCarloConfig load_montecarlo_config(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, "cannot open the scenario file");
   std::ostringstream buffer;
   buffer << in.rdbuf();
-  return parse_montecarlo_settings(buffer.str(), path);
+  return parse_montecarlo_config(buffer.str(), path);
 }
 
 }  // namespace quadgnc::app

@@ -8,7 +8,7 @@
 
 namespace quadgnc::control {
 
-AttitudeController::AttitudeController(const AttitudeControllerParams& p) : params_(p) {
+AttitudeController::AttitudeController(const AttitudeControllerConfig& p) : params_(p) {
   const Eigen::Matrix3d& I = p.inertia_kgm2;
   if (!I.allFinite() || (I - I.transpose()).norm() > 1e-12 * I.norm())
     throw InputError("inertia_kgm2", "must be finite and symmetric");

@@ -4,7 +4,7 @@
 
 namespace quadgnc::control {
 
-CascadeController::CascadeController(const CascadeParams& p)
+CascadeController::CascadeController(const CascadeConfig& p)
     : position_(p.position),
       attitude_(p.attitude),
       emc_on_(p.emc.enabled),

@@ -20,7 +20,7 @@ ChainNoiseEstimator make_channel(const ChainNoiseEstimator::Model& m, double w, 
 
 }  // namespace
 
-EmcEstimator::EmcEstimator(const EmcParams& p, double g) {
+EmcEstimator::EmcEstimator(const EmcConfig& p, double g) {
   if (!std::isfinite(p.sample_time_s) || p.sample_time_s <= 0.0) {
     throw InputError("emc.sample_time_s", "must be positive and finite");
   }

@@ -13,29 +13,29 @@ constexpr double kYawSingular = 1e-6;
 
 const char* to_string(FlatnessStatus s) noexcept {
   switch (s) {
-    case FlatnessStatus::Ok:
+    case FlatnessStatus::kOk:
       return "ok";
-    case FlatnessStatus::ThrustNotUpward:
+    case FlatnessStatus::kThrustNotUpward:
       return "thrust_not_upward";
-    case FlatnessStatus::YawSingular:
+    case FlatnessStatus::kYawSingular:
       return "yaw_singular";
-    case FlatnessStatus::InvalidInput:
+    case FlatnessStatus::kInvalidInput:
       return "invalid_input";
   }
   return "unknown";
 }
 
-FlatnessStatus attitude_from_acceleration(const FlatnessParams& p, const Eigen::Vector3d& a,
+FlatnessStatus attitude_from_acceleration(const FlatnessConfig& p, const Eigen::Vector3d& a,
                                           double yaw, FlatState& out) noexcept {
-  if (!a.allFinite() || !std::isfinite(yaw)) return FlatnessStatus::InvalidInput;
+  if (!a.allFinite() || !std::isfinite(yaw)) return FlatnessStatus::kInvalidInput;
   const Eigen::Vector3d u = a + Eigen::Vector3d(0.0, 0.0, p.gravity_mps2);
-  if (!(u.z() > 0.0)) return FlatnessStatus::ThrustNotUpward;
+  if (!(u.z() > 0.0)) return FlatnessStatus::kThrustNotUpward;
   const double un = u.norm();
   const Eigen::Vector3d b3 = u / un;
   const Eigen::Vector3d n(-std::sin(yaw), std::cos(yaw), 0.0);
   const Eigen::Vector3d b1u = n.cross(b3);
   const double b1n = b1u.norm();
-  if (b1n < kYawSingular) return FlatnessStatus::YawSingular;
+  if (b1n < kYawSingular) return FlatnessStatus::kYawSingular;
   const Eigen::Vector3d b1 = b1u / b1n;
   const Eigen::Vector3d b2 = b3.cross(b1);
   out.thrust_N = p.mass_kg * un;
@@ -48,16 +48,16 @@ FlatnessStatus attitude_from_acceleration(const FlatnessParams& p, const Eigen::
   out.tilt_rad = std::acos(std::clamp(b3.z(), -1.0, 1.0));
   out.roll_rad = std::atan2(a.x(), u.z());
   out.pitch_rad = std::asin(std::clamp(a.y() / un, -1.0, 1.0));
-  return FlatnessStatus::Ok;
+  return FlatnessStatus::kOk;
 }
 
-FlatnessStatus flat_state(const FlatnessParams& p, const model::ReferenceSample& r,
+FlatnessStatus flat_state(const FlatnessConfig& p, const model::ReferenceSample& r,
                           FlatState& out) noexcept {
   if (!r.jerk_local.allFinite() || !r.snap_local.allFinite() || !std::isfinite(r.yaw_rate_radps) ||
       !std::isfinite(r.yaw_accel_radps2))
-    return FlatnessStatus::InvalidInput;
+    return FlatnessStatus::kInvalidInput;
   const FlatnessStatus st = attitude_from_acceleration(p, r.a_local, r.yaw_rad, out);
-  if (st != FlatnessStatus::Ok) return st;
+  if (st != FlatnessStatus::kOk) return st;
   const Eigen::Vector3d b1 = out.R_local_body.col(0);
   const Eigen::Vector3d b2 = out.R_local_body.col(1);
   const Eigen::Vector3d b3 = out.R_local_body.col(2);
@@ -94,32 +94,32 @@ FlatnessStatus flat_state(const FlatnessParams& p, const model::ReferenceSample&
 
   const Eigen::Matrix3d& I = p.inertia_kgm2;
   out.torque_body_Nm = I * out.w_dot_body + out.w_body.cross(I * out.w_body);
-  return FlatnessStatus::Ok;
+  return FlatnessStatus::kOk;
 }
 
-FlatState flat_state_or_throw(const FlatnessParams& p, const model::ReferenceSample& r) {
+FlatState flat_state_or_throw(const FlatnessConfig& p, const model::ReferenceSample& r) {
   FlatState out;
   switch (flat_state(p, r, out)) {
-    case FlatnessStatus::Ok:
+    case FlatnessStatus::kOk:
       return out;
-    case FlatnessStatus::ThrustNotUpward:
+    case FlatnessStatus::kThrustNotUpward:
       throw InputError("a_local", "a_z + g must be > 0: the thrust cannot point downwards (a_z = " +
                                       std::to_string(r.a_local.z()) + ")");
-    case FlatnessStatus::YawSingular:
+    case FlatnessStatus::kYawSingular:
       throw InputError("yaw_rad", "attitude singular: thrust horizontal along the yaw normal");
-    case FlatnessStatus::InvalidInput:
+    case FlatnessStatus::kInvalidInput:
       break;
   }
   throw InputError("flat_reference", "acceleration, jerk, snap and yaw terms must be finite");
 }
 
-Eigen::Vector3d acceleration_from_attitude(const FlatnessParams& p, const Eigen::Quaterniond& q,
+Eigen::Vector3d acceleration_from_attitude(const FlatnessConfig& p, const Eigen::Quaterniond& q,
                                            double thrust_N) noexcept {
   return q.toRotationMatrix() * Eigen::Vector3d(0.0, 0.0, thrust_N / p.mass_kg) -
          Eigen::Vector3d(0.0, 0.0, p.gravity_mps2);
 }
 
-Eigen::Vector3d acceleration_from_thesis_angles(const FlatnessParams& p, double phi, double theta,
+Eigen::Vector3d acceleration_from_thesis_angles(const FlatnessConfig& p, double phi, double theta,
                                                 double thrust_N) noexcept {
   const double k = thrust_N / p.mass_kg;
   return Eigen::Vector3d(std::sin(phi) * std::cos(theta) * k, std::sin(theta) * k,

@@ -23,7 +23,7 @@ PositionGains PositionGains::from_natural_frequency(double wn, double zeta) {
   return g;
 }
 
-PositionController::PositionController(const PositionControllerParams& p) : params_(p) {
+PositionController::PositionController(const PositionControllerConfig& p) : params_(p) {
   const auto& v = p.vehicle;
   require(std::isfinite(v.mass_kg) && v.mass_kg > 0.0, "vehicle.mass_kg",
           "must be positive and finite (got " + std::to_string(v.mass_kg) + ")");
@@ -55,7 +55,7 @@ PositionCommand PositionController::update(const model::ReferenceSample& ref,
                       ref.a_local.allFinite() && p.allFinite() && v.allFinite() &&
                       q.coeffs().allFinite() && std::isfinite(dt) && std::isfinite(ref.yaw_rad);
   if (!finite) {
-    cmd.status = FlatnessStatus::InvalidInput;
+    cmd.status = FlatnessStatus::kInvalidInput;
     cmd.thrust_N = std::clamp(m * g, par.thrust_min_N, par.thrust_max_N);
     return cmd;
   }
@@ -114,7 +114,7 @@ PositionCommand PositionController::update(const model::ReferenceSample& ref,
   }
   FlatState fs;
   cmd.status = flat_state(par.vehicle, fr, fs);
-  if (cmd.status != FlatnessStatus::Ok) {  // e.g. non-finite jerk: keep attitude, hover thrust
+  if (cmd.status != FlatnessStatus::kOk) {  // e.g. non-finite jerk: keep attitude, hover thrust
     cmd.q_local_body_des = q.normalized();
     cmd.thrust_N = std::clamp(m * g, par.thrust_min_N, par.thrust_max_N);
     return cmd;

@@ -30,8 +30,8 @@ bool FlightConfig::flies_on_estimate() const {
          NavigationMode::kEstimated;
 }
 
-nav::NavigatorParams FlightConfig::navigator_params() const {
-  nav::NavigatorParams p = navigation.params;
+nav::NavigatorConfig FlightConfig::navigator_config() const {
+  nav::NavigatorConfig p = navigation.params;
   if (!sensors) return p;
   const sim::SensorSuiteConfig& s = *sensors;
   auto with_quantum = [](double sigma, double q) {
@@ -52,8 +52,8 @@ nav::NavigatorParams FlightConfig::navigator_params() const {
   return p;
 }
 
-model::VehicleParams FlightConfig::true_vehicle() const {
-  model::VehicleParams v = vehicle;
+model::VehicleConfig FlightConfig::true_vehicle() const {
+  model::VehicleConfig v = vehicle;
   v.mass_kg *= 1.0 + model_errors.mass_error;
   v.inertia_kgm2 *= 1.0 + model_errors.inertia_error;
   return v;
@@ -76,7 +76,7 @@ void FlightConfig::validate() const {
     }
   }
   {
-    const model::VehicleParams t = true_vehicle();
+    const model::VehicleConfig t = true_vehicle();
     if (t.rotor_count * t.rotor_force_max_N <= t.mass_kg * t.gravity_mps2) {
       throw InputError("disturbances.mass_error", "the perturbed vehicle (" +
                                                       std::to_string(t.mass_kg) +
@@ -100,7 +100,7 @@ void FlightConfig::validate() const {
       navigation.alignment_s > 60.0) {
     throw InputError("navigation.alignment_s", "must be in [0, 60] s");
   }
-  if (sensors) navigator_params().validate();
+  if (sensors) navigator_config().validate();
   const auto& s = simulation;
   if (!(s.duration_s > 0.0) || !std::isfinite(s.duration_s)) {
     throw InputError("simulation.duration_s", "must be positive and finite");

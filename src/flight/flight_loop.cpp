@@ -31,8 +31,8 @@ const FlightConfig& validated(const FlightConfig& c) {
   return c;
 }
 
-control::CascadeParams controller_params(const FlightConfig& c) {
-  control::CascadeParams p = c.control;
+control::CascadeConfig controller_config(const FlightConfig& c) {
+  control::CascadeConfig p = c.control;
   p.position.vehicle.mass_kg = c.vehicle.mass_kg;
   p.position.vehicle.gravity_mps2 = c.vehicle.gravity_mps2;
   p.position.vehicle.inertia_kgm2 = c.vehicle.inertia_kgm2;
@@ -58,7 +58,7 @@ model::RigidBodyState initial_state(const FlightConfig& c) {
 /// The plant is the perturbed vehicle (guidance and control keep the nominal
 /// one), at the initial state with the rotors at hover force.
 sim::Simulator make_plant(const FlightConfig& c) {
-  sim::SimulatorOptions options;
+  sim::SimulatorConfig options;
   options.rate_hz = c.simulation.physics_rate_hz;
   sim::Simulator plant(c.true_vehicle(), options);
   plant.set_disturbances(c.disturbances);
@@ -131,7 +131,7 @@ FlightLoop::FlightLoop(const FlightConfig& config)
     : config_(validated(config)),
       guidance_(make_guidance(config_)),
       sim_(make_plant(config_)),
-      controller_(controller_params(config_)),
+      controller_(controller_config(config_)),
       flatness_{config_.vehicle.mass_kg, config_.vehicle.gravity_mps2,
                 config_.vehicle.inertia_kgm2},
       on_estimate_(config_.flies_on_estimate()),
@@ -158,7 +158,7 @@ void FlightLoop::start_navigation(const model::RigidBodyState& x0) {
   const bool moving_start = config_.initial.velocity_mps.norm() > 0.0;
   const double align_s = moving_start ? 0.0 : config_.navigation.alignment_s;
   sensors_.emplace(*config_.sensors, -align_s);
-  navigator_.emplace(config_.navigator_params());
+  navigator_.emplace(config_.navigator_config());
   if (align_s > 0.0) {
     align_on_pad(x0, config_.vehicle.gravity_mps2, align_s, dt_s_,
                  config_.sensors->mag.field_local_uT, *sensors_, *navigator_);
@@ -245,7 +245,7 @@ void FlightLoop::guide(SampleRecord& rec) {
   rec.a_ref_local = plan.a_cmd_local;
   control::FlatState fs;
   if (control::attitude_from_acceleration(flatness_, plan.a_cmd_local, ref0.yaw_rad, fs) ==
-      control::FlatnessStatus::Ok) {
+      control::FlatnessStatus::kOk) {
     rec.roll_ref_deg = fs.roll_rad * kRadToDeg;
     rec.pitch_ref_deg = fs.pitch_rad * kRadToDeg;
   }

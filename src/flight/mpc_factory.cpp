@@ -19,7 +19,7 @@ guidance::MpcPreset preset_of(const FlightConfig& c) {
 }
 
 guidance::ReferenceTrajectory make_reference(const FlightConfig& c) {
-  const ReferenceSettings& r = c.guidance.reference;
+  const ReferenceConfig& r = c.guidance.reference;
   if (r.type == "waypoints")
     return guidance::ReferenceTrajectory::waypoints(r.times_s, r.positions_m);
   if (r.type == "figure8") {
@@ -38,7 +38,7 @@ guidance::ReferenceTrajectory make_reference(const FlightConfig& c) {
 }  // namespace
 
 guidance::MpcGuidanceConfig mpc_guidance_config(const FlightConfig& c) {
-  const MpcSettings& m = c.guidance.mpc;
+  const MpcConfig& m = c.guidance.mpc;
   const bool tbvp = c.guidance.method == GuidanceMethod::kTbvp;
   guidance::MpcGuidanceConfig g;
   g.mode = tbvp ? guidance::MpcGuidanceConfig::Mode::kTbvp

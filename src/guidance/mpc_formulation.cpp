@@ -195,7 +195,7 @@ MpcGuidanceSolver::~MpcGuidanceSolver() = default;
 MpcGuidanceSolver::MpcGuidanceSolver(MpcGuidanceSolver&&) noexcept = default;
 MpcGuidanceSolver& MpcGuidanceSolver::operator=(MpcGuidanceSolver&&) noexcept = default;
 
-void MpcGuidanceSolver::setup(const MpcFormulation& f, const opt::MpcQpOptions& options) {
+void MpcGuidanceSolver::setup(const MpcFormulation& f, const opt::MpcQpConfig& options) {
   f.validate();
   separable_ = f.separable();
   horizon_ = f.horizon;

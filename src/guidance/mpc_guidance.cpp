@@ -69,7 +69,7 @@ bool MpcGuidance::solve_once(int horizon, bool warm, GuidanceStep& step) {
   step.horizon = horizon;
   step.iterations += s.iterations;
   step.solve_time_us += s.solve_time_us;
-  step.solver_status = opt::ToString(s.status);
+  step.solver_status = s.status;
   if (infeasible(s)) step.infeasible = true;
   have_solution_ = usable(s);
   if (!have_solution_ && !infeasible(s) && config_.retry_gamma_a > f_.gamma_a) {
@@ -82,7 +82,7 @@ bool MpcGuidance::solve_once(int horizon, bool warm, GuidanceStep& step) {
     f_.gamma_a = gamma_a;
     step.iterations += r.iterations;
     step.solve_time_us += r.solve_time_us;
-    step.solver_status = opt::ToString(r.status);
+    step.solver_status = r.status;
     step.retried = true;
     if (infeasible(r)) step.infeasible = true;
     have_solution_ = usable(r);
@@ -209,7 +209,7 @@ GuidanceStep MpcGuidance::update(const GuidanceInput& in) {
     }
   } else {
     step.fallback_reason = step.infeasible ? std::string_view("infeasible")
-                           : step.solved   ? step.solver_status
+                           : step.solved   ? std::string_view(opt::ToString(step.solver_status))
                                            : std::string_view("no_stage_left");
     fall_back(in, step);
   }

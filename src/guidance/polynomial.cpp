@@ -76,11 +76,11 @@ std::pair<double, double> golden(F&& f, double a, double b, double tol) {
 // Coarse grid then golden section on the interval(s) next to the best grid
 // point, then the better of (refined, grid end points).
 template <class F>
-std::pair<double, TimeSearchResult> search_time(F&& f, const PolynomialOptions& o) {
+std::pair<double, TimeSearchResult> search_time(F&& f, const PolynomialConfig& o) {
   const int n = o.grid_points;
   const double lo = o.t_min_s;
   const double hi = o.t_max_s;
-  if (hi - lo <= 0.0) return {lo, TimeSearchResult::AtMin};
+  if (hi - lo <= 0.0) return {lo, TimeSearchResult::kAtMin};
   const double h = (hi - lo) / (n - 1);
   int best = 0;
   double fbest = f(lo);
@@ -102,14 +102,14 @@ std::pair<double, TimeSearchResult> search_time(F&& f, const PolynomialOptions& 
   // them); on a tie (e.g. a flat cost) the shortest time wins.
   const double f_lo = f(lo);
   const double f_hi = f(hi);
-  if (f_lo <= ft && f_lo <= f_hi) return {lo, TimeSearchResult::AtMin};
-  if (f_hi <= ft) return {hi, TimeSearchResult::AtMax};
-  if (t - lo <= o.time_tolerance_s) return {lo, TimeSearchResult::AtMin};
-  if (hi - t <= o.time_tolerance_s) return {hi, TimeSearchResult::AtMax};
-  return {t, TimeSearchResult::Interior};
+  if (f_lo <= ft && f_lo <= f_hi) return {lo, TimeSearchResult::kAtMin};
+  if (f_hi <= ft) return {hi, TimeSearchResult::kAtMax};
+  if (t - lo <= o.time_tolerance_s) return {lo, TimeSearchResult::kAtMin};
+  if (hi - t <= o.time_tolerance_s) return {hi, TimeSearchResult::kAtMax};
+  return {t, TimeSearchResult::kInterior};
 }
 
-void validate(const PolynomialProblem& p, const PolynomialOptions& o) {
+void validate(const PolynomialProblem& p, const PolynomialConfig& o) {
   require_finite(o.t_min_s, "options.t_min_s");
   require_finite(o.t_max_s, "options.t_max_s");
   if (!(o.t_min_s > 0.0))
@@ -235,7 +235,7 @@ std::vector<model::ReferenceSample> PolynomialPlan::sample_profile(double ts) co
   return out;
 }
 
-PolynomialPlan plan_polynomial(const PolynomialProblem& problem, const PolynomialOptions& o) {
+PolynomialPlan plan_polynomial(const PolynomialProblem& problem, const PolynomialConfig& o) {
   validate(problem, o);
   std::array<AxisInitial, 3> x0;
   std::array<AxisFinal, 3> xf;

@@ -60,7 +60,7 @@ GuidanceStep PolynomialGuidance::update(const GuidanceInput& in) {
     step.solve_time_us = std::chrono::duration<double, std::micro>(t1 - t0).count();
     step.solved = true;
     step.status = GuidanceStatus::kPlanned;
-    step.solver_status = "solved";
+    step.solver_status = opt::SolveStatus::kSolved;
   } else if (plan_) {
     step.status = in.t_s - plan_start_s_ < plan_->duration_s() ? GuidanceStatus::kFollowing
                                                                : GuidanceStatus::kHolding;

@@ -23,7 +23,7 @@ double max_feasible_scale(const RotorVector& a, const RotorVector& d, double lo,
 }
 }  // namespace
 
-Allocator::Allocator(const VehicleParams& p)
+Allocator::Allocator(const VehicleConfig& p)
     : n_(p.rotor_count),
       r_(p.arm_length_m),
       b_(p.yaw_torque_coefficient_m),

@@ -36,7 +36,7 @@ Eigen::Quaterniond exp_rotation(const Eigen::Vector3d& phi) {
 double wrap_pi(double a) { return std::remainder(a, 2.0 * std::numbers::pi); }
 }  // namespace
 
-void InsEkfParams::validate() const {
+void InsEkfConfig::validate() const {
   positive(gravity_mps2, "gravity_mps2");
   positive(accel_noise_density_mps2_per_sqrt_hz, "accel_noise_density_mps2_per_sqrt_hz");
   positive(gyro_noise_density_radps_per_sqrt_hz, "gyro_noise_density_radps_per_sqrt_hz");
@@ -70,7 +70,7 @@ void InsEkfParams::validate() const {
   }
 }
 
-InsEkf::InsEkf(const InsEkfParams& params) : prm_(params) {
+InsEkf::InsEkf(const InsEkfConfig& params) : prm_(params) {
   prm_.validate();
   field_dir_ = prm_.field_local.normalized();
   reset(0.0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Quaterniond::Identity());

@@ -6,7 +6,7 @@
 
 namespace quadgnc::nav {
 
-void NavigatorParams::validate() const {
+void NavigatorConfig::validate() const {
   ekf.validate();
   if (!std::isfinite(imu_rate_hz) || imu_rate_hz <= 0.0) {
     throw InputError("navigation.imu_rate_hz", "must be positive and finite");
@@ -14,7 +14,7 @@ void NavigatorParams::validate() const {
 }
 
 namespace {
-const NavigatorParams& validated(const NavigatorParams& p) {
+const NavigatorConfig& validated(const NavigatorConfig& p) {
   p.validate();
   return p;
 }
@@ -43,7 +43,7 @@ Eigen::Quaterniond align_static(const Eigen::Vector3d& accel_body, const Eigen::
   return Eigen::Quaterniond(R_local_ref * R_body_ref).normalized();
 }
 
-Navigator::Navigator(const NavigatorParams& params) : p_(validated(params)), ekf_(p_.ekf) {
+Navigator::Navigator(const NavigatorConfig& params) : p_(validated(params)), ekf_(p_.ekf) {
   reset(0.0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Quaterniond::Identity());
 }
 

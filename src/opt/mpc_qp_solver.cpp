@@ -123,7 +123,7 @@ const char* ToString(SolveStatus status) noexcept {
   return "unknown";
 }
 
-std::string MpcQpOptions::validate() const {
+std::string MpcQpConfig::validate() const {
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
   if (max_iterations < 1) return "max_iterations: must be >= 1";
   if (!std::isfinite(time_limit_us) || time_limit_us < 0.0)
@@ -151,11 +151,11 @@ std::string MpcQpOptions::validate() const {
   return {};
 }
 
-void MpcQpOptions::check() const {
+void MpcQpConfig::check() const {
   const std::string reason = validate();
   if (!reason.empty()) {
     const auto colon = reason.find(':');
-    throw InputError("MpcQpOptions." + reason.substr(0, colon), reason.substr(colon + 2));
+    throw InputError("MpcQpConfig." + reason.substr(0, colon), reason.substr(colon + 2));
   }
 }
 
@@ -386,7 +386,7 @@ void MpcQpSolver<NX, NU>::Boxes::scatter_multipliers(int begin, int end) {
 }
 
 template <int NX, int NU>
-void MpcQpSolver<NX, NU>::setup(const MpcQpDims& dims, const MpcQpOptions& options) {
+void MpcQpSolver<NX, NU>::setup(const MpcQpDims& dims, const MpcQpConfig& options) {
   options.check();
   if (dims.horizon < 1) throw InputError("MpcQpDims.horizon", "must be >= 1");
   if (dims.nx < 1 || (NX != Eigen::Dynamic && dims.nx != NX))
@@ -512,7 +512,7 @@ void MpcQpSolver<NX, NU>::check_stage(int k, int last, const char* field) const 
 }
 
 template <int NX, int NU>
-void MpcQpSolver<NX, NU>::set_options(const MpcQpOptions& options) {
+void MpcQpSolver<NX, NU>::set_options(const MpcQpConfig& options) {
   options.check();
   options_ = options;
   data_changed();
@@ -1942,7 +1942,7 @@ bool MpcQpSolver<NX, NU>::active_set_phase() {
       entering = true;
     }
     if (step >= max_steps) return false;
-    // The time budget (MpcQpOptions::time_limit_us): the iteration that takes
+    // The time budget (MpcQpConfig::time_limit_us): the iteration that takes
     // over then reports the time limit.
     if (deadline_us_ > 0.0 && step % 4 == 3 && steady_us() > deadline_us_) return false;
     summary_.active_set_steps = step + 1;
@@ -2216,7 +2216,7 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
     has_solution_ = summary_.IsSolutionUsable() || s == SolveStatus::kIterationLimit ||
                     s == SolveStatus::kTimeLimit;
     prev_n_ = n_;
-    // Work of the path this solve took (MpcQpOptions::warm_check).
+    // Work of the path this solve took (MpcQpConfig::warm_check).
     if (path_check_) {
       cost_check_ = work_;
       check_ok_ = check_solved_;
@@ -2262,7 +2262,7 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
   // propagation marks the redundant ones.
   std::fill(bx_.drop.begin(), bx_.drop.end(), 0);
   const bool cold = !(warm_shift >= 0 && has_solution_);
-  // A warm request may take the check too (MpcQpOptions::warm_check): the
+  // A warm request may take the check too (MpcQpConfig::warm_check): the
   // cheaper of the two paths by the work of its last use, the other one
   // every 16th request (every 64th after a check that failed: its work is
   // then lost).
@@ -2308,7 +2308,7 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
   int m = std::max(1, complementarity_count());
   const double tau = options_.fraction_to_boundary;
   double rp_hist[64], rd_hist[64];
-  // Crossover (MpcQpOptions::polish): the active set of the last iterate,
+  // Crossover (MpcQpConfig::polish): the active set of the last iterate,
   // that of the last failed try, and whether the point under test is one.
   std::uint64_t signature = 0, failed_signature = 0;
   bool polishing = false;
@@ -2317,7 +2317,7 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
     const double gap = complementarity_sum();
     summary_.gap = gap;
     summary_.iterations = it;
-    // The gap bounds the objective error (MpcQpOptions::tol_gap and
+    // The gap bounds the objective error (MpcQpConfig::tol_gap and
     // tol_gap_objective); the objective is evaluated only when the other
     // tests pass.
     double fobj_cache = std::numeric_limits<double>::quiet_NaN();
@@ -2443,7 +2443,7 @@ const MpcQpSummary& MpcQpSolver<NX, NU>::solve(int warm_shift) {
     const double ratio = mu > 0.0 ? mu_aff / mu : 0.0;
     const double sigma = std::clamp(ratio * ratio * ratio, 0.0, 1.0);
     // Corrector (Mehrotra) step with the same factorisation, refined while
-    // the stationarity is the test that fails (MpcQpOptions::newton_refinement).
+    // the stationarity is the test that fails (MpcQpConfig::newton_refinement).
     const bool refine = ok_p && !ok_d;
     auto refine_step = [&] {
       if (!refine) return;

@@ -30,7 +30,7 @@ void Disturbances::add_gust(const Gust& g) {
   gusts_[static_cast<std::size_t>(count_++)] = g;
 }
 
-void Disturbances::add_random_gusts(const RandomGustOptions& o) {
+void Disturbances::add_random_gusts(const RandomGustConfig& o) {
   if (o.count < 0) throw InputError("random_gusts.count", "must be >= 0");
   if (!(o.start_max_s >= o.start_min_s)) {
     throw InputError("random_gusts.start_max_s", "must be >= start_min_s");

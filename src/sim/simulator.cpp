@@ -9,7 +9,7 @@
 
 namespace quadgnc::sim {
 
-void SimulatorOptions::validate() const {
+void SimulatorConfig::validate() const {
   if (!std::isfinite(rate_hz) || rate_hz <= 0.0) {
     throw InputError("sim.rate_hz",
                      "must be positive and finite (got " + std::to_string(rate_hz) + ")");
@@ -20,7 +20,7 @@ void SimulatorOptions::validate() const {
 }
 
 namespace {
-const model::VehicleParams& validated(const model::VehicleParams& p, const SimulatorOptions& o) {
+const model::VehicleConfig& validated(const model::VehicleConfig& p, const SimulatorConfig& o) {
   p.validate();
   o.validate();
   // Explicit RK4 on df/dt = -f / tau_m is stable only for dt / tau_m < 2.78;
@@ -38,7 +38,7 @@ const model::VehicleParams& validated(const model::VehicleParams& p, const Simul
 }
 }  // namespace
 
-Simulator::Simulator(const model::VehicleParams& params, const SimulatorOptions& options)
+Simulator::Simulator(const model::VehicleConfig& params, const SimulatorConfig& options)
     : params_(validated(params, options)),
       opt_(options),
       alloc_(params_),

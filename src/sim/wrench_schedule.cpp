@@ -130,7 +130,7 @@ const WrenchSample& WrenchSchedule::at(double t_s) const {
   return it == samples_.begin() ? *it : *(it - 1);
 }
 
-void replay(Simulator& sim, const WrenchSchedule& schedule, const ReplayOptions& o,
+void replay(Simulator& sim, const WrenchSchedule& schedule, const ReplayConfig& o,
             const std::function<void(const Simulator&)>& on_output) {
   if (!std::isfinite(o.extra_duration_s) || o.extra_duration_s < 0.0) {
     throw InputError("replay.extra_duration_s", "must be finite and >= 0");

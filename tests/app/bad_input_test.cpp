@@ -41,7 +41,7 @@ method = "tbvp"
 std::string message_of(const std::string& text, const std::string& dir = ".") {
   try {
     const flight::FlightConfig c = parse_scenario(text, "bad.toml", dir);
-    (void)parse_montecarlo_settings(text, "bad.toml");
+    (void)parse_montecarlo_config(text, "bad.toml");
     (void)flight::make_guidance(c);
   } catch (const InputError& e) {
     return e.what();

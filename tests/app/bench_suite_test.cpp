@@ -10,12 +10,12 @@ namespace quadgnc::app {
 namespace {
 
 TEST(BenchSuite, ReportsEveryRequestedProblem) {
-  BenchOptions o;
+  BenchConfig o;
   o.cold_repeats = 2;
   o.problems = {"tracking-figure8-N10"};
   const auto r = run_bench_suite(o);
   ASSERT_EQ(r.size(), 1u);
-  EXPECT_EQ(r[0].status, "solved");
+  EXPECT_EQ(r[0].status, quadgnc::opt::SolveStatus::kSolved);
   EXPECT_EQ(r[0].horizon, 10);
   EXPECT_EQ(r[0].variables, 10 * 12);
   EXPECT_GT(r[0].median_us, 0.0);
@@ -27,7 +27,7 @@ TEST(BenchSuite, ReportsEveryRequestedProblem) {
 }
 
 TEST(BenchSuite, RejectsAnUnknownProblemAndNoRepeats) {
-  BenchOptions o;
+  BenchConfig o;
   o.problems = {"no-such-problem"};
   EXPECT_THROW((void)run_bench_suite(o), InputError);
   o.problems = {"tracking-figure8-N10"};

@@ -23,7 +23,7 @@ TEST(MonteCarlo, RunSeedsAreDistinctAndDependOnlyOnSeedAndIndex) {
 }
 
 TEST(MonteCarlo, UniformDrawsStayWithinTheirHalfWidthsAndSpreadOverThem) {
-  MonteCarloSettings s;  // defaults: 10 %, 10 %, 0..0.5 N, 0.2 m, 0.1 m/s
+  MonteCarloConfig s;  // defaults: 10 %, 10 %, 0..0.5 N, 0.2 m, 0.1 m/s
   double m_lo = 2, m_hi = 0, w_hi = 0;
   for (int i = 0; i < 2000; ++i) {
     const DispersionDraw d = draw_dispersion(s, run_seed(1, i));
@@ -47,7 +47,7 @@ TEST(MonteCarlo, UniformDrawsStayWithinTheirHalfWidthsAndSpreadOverThem) {
 }
 
 TEST(MonteCarlo, GaussianDrawsAreTruncatedAtThreeSigmaWithTheRightSpread) {
-  MonteCarloSettings s;
+  MonteCarloConfig s;
   s.distribution = DispersionDistribution::kGaussian;
   s.mass_rel = 0.05;
   double sum = 0, sq = 0;
@@ -85,7 +85,7 @@ TEST(MonteCarlo, SensorNoiseIsScaledAndRedrawnPerRun) {
   flight::FlightConfig nominal;
   nominal.sensors.emplace();
   const sim::SensorSuiteConfig base = *nominal.sensors;
-  MonteCarloSettings s;
+  MonteCarloConfig s;
   s.sensor_noise_scale = 2.0;
   const DispersionDraw d0 = draw_dispersion(s, run_seed(7, 0));
   const DispersionDraw d1 = draw_dispersion(s, run_seed(7, 1));
@@ -119,9 +119,9 @@ accel_max_mps2 = 4
 accel_step_max_mps2 = 1
 )",
                                                       "hop.toml");
-  MonteCarloSettings s;
+  MonteCarloConfig s;
   s.success_final_error_m = 0.3;
-  CampaignOptions o;
+  CampaignConfig o;
   o.runs = 5;
   o.seed = 11;
   o.threads = 1;
@@ -145,7 +145,7 @@ TEST(MonteCarlo, BadOptionsAreNamed) {
   flight::FlightConfig c;
   c.target.given = true;
   c.target.position_m = {1, 1, 1};
-  CampaignOptions o;
+  CampaignConfig o;
   o.runs = 0;
   try {
     (void)run_campaign(c, {}, o);

@@ -38,7 +38,7 @@ TEST(Scenario, ValidScenarioParsesWithDefaults) {
 
 // A boolean key of [guidance] (kValid ends in that table): default true,
 // `false` parsed, a value of another type rejected with the key's name.
-void expect_guidance_switch(const std::string& key, bool flight::MpcSettings::*member,
+void expect_guidance_switch(const std::string& key, bool flight::MpcConfig::*member,
                             const std::string& bad_value) {
   EXPECT_TRUE(parse_scenario(kValid, "test.toml").guidance.mpc.*member) << key;
   const flight::FlightConfig c =
@@ -49,16 +49,16 @@ void expect_guidance_switch(const std::string& key, bool flight::MpcSettings::*m
 }
 
 TEST(Scenario, GuidanceWarmStartKey) {
-  expect_guidance_switch("warm_start", &flight::MpcSettings::warm_start, "1");
+  expect_guidance_switch("warm_start", &flight::MpcConfig::warm_start, "1");
 }
 
 TEST(Scenario, GuidanceUnconstrainedCheckKey) {
   expect_guidance_switch("solver_unconstrained_check",
-                         &flight::MpcSettings::solver_unconstrained_check, "'no'");
+                         &flight::MpcConfig::solver_unconstrained_check, "'no'");
 }
 
 TEST(Scenario, GuidanceSolverPolishKey) {
-  expect_guidance_switch("solver_polish", &flight::MpcSettings::solver_polish, "0");
+  expect_guidance_switch("solver_polish", &flight::MpcConfig::solver_polish, "0");
 }
 
 TEST(Scenario, MissingTargetIsNamed) {
@@ -212,7 +212,7 @@ start_s = 8
   EXPECT_TRUE(gps.dropped(12.5));
   EXPECT_DOUBLE_EQ(c.sensors->faults_of(sim::SensorId::kGyroscope).stuck_from_s, 8.0);
   // The navigator's measurement noise follows the sensors.
-  EXPECT_NEAR(c.navigator_params().ekf.gps_position_std_m, 0.5, 1e-4);
+  EXPECT_NEAR(c.navigator_config().ekf.gps_position_std_m, 0.5, 1e-4);
   const flight::FlightConfig truth =
       parse_scenario(std::string(kValid) + "[sensors]\n[navigation]\nmode = \"truth\"\n", "t.toml");
   EXPECT_FALSE(truth.flies_on_estimate());

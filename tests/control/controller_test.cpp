@@ -194,10 +194,10 @@ quadgnc::model::ReferenceSample flat_ref(double t) {
   return r;
 }
 double track_flat(bool feedforward) {
-  qc::AttitudeControllerParams p;
+  qc::AttitudeControllerConfig p;
   p.feedforward = feedforward;
   const qc::AttitudeController ctl(p);
-  const qc::FlatnessParams fp;
+  const qc::FlatnessConfig fp;
   qc::FlatState d = qc::flat_state_or_throw(fp, flat_ref(0.0));
   Attitude s;
   s.q = d.q_local_body;
@@ -227,7 +227,7 @@ TEST(AttitudeController, FeedforwardTracksFlatnessTrajectory) {
 }
 
 namespace {
-qc::PositionControllerParams borea() { return {}; }
+qc::PositionControllerConfig borea() { return {}; }
 }  // namespace
 
 TEST(PositionController, OnReferenceCommandsTheFeedforward) {
@@ -239,7 +239,7 @@ TEST(PositionController, OnReferenceCommandsTheFeedforward) {
   ref.jerk_local = Vector3d(0.1, 0.2, -0.3);
   ref.yaw_rad = 0.4;
   qc::FlatState fs;
-  ASSERT_EQ(qc::attitude_from_acceleration({}, ref.a_local, 0.4, fs), qc::FlatnessStatus::Ok);
+  ASSERT_EQ(qc::attitude_from_acceleration({}, ref.a_local, 0.4, fs), qc::FlatnessStatus::kOk);
   const qc::PositionCommand c = ctl.update(ref, ref.p_local, ref.v_local, fs.q_local_body, kDt);
   EXPECT_LT((c.acceleration_mps2 - ref.a_local).norm(), 1e-14);
   EXPECT_NEAR(c.thrust_N, 1.49 * (ref.a_local + Vector3d(0, 0, kG)).norm(), 1e-12);
@@ -285,7 +285,7 @@ TEST(PositionController, ErrorDecaysAsCriticallyDampedDesign) {
 TEST(PositionController, IntegralRemovesConstantDisturbance) {
   const Vector3d d(0.3, 0.0, -0.5);  // e.g. wind and a heavier vehicle, m/s^2
   auto run = [&](double ki) {
-    qc::PositionControllerParams p = borea();
+    qc::PositionControllerConfig p = borea();
     p.gains.ki_per_s3.setConstant(ki);
     qc::PositionController ctl(p);
     PointMass m;
@@ -303,7 +303,7 @@ TEST(PositionController, IntegralRemovesConstantDisturbance) {
 }
 
 TEST(PositionController, ClampsTiltAndThrustAndStopsWindup) {
-  qc::PositionControllerParams p = borea();
+  qc::PositionControllerConfig p = borea();
   p.gains.ki_per_s3.setConstant(0.4);
   qc::PositionController ctl(p);
   quadgnc::model::ReferenceSample ref;
@@ -349,7 +349,7 @@ TEST(PositionController, ProjectsThrustOnCurrentAttitude) {
 }
 
 TEST(PositionController, RejectsBadParameters) {
-  auto field_of = [](const qc::PositionControllerParams& p) {
+  auto field_of = [](const qc::PositionControllerConfig& p) {
     try {
       qc::PositionController c(p);
     } catch (const quadgnc::InputError& e) {
@@ -357,7 +357,7 @@ TEST(PositionController, RejectsBadParameters) {
     }
     return std::string("<none>");
   };
-  qc::PositionControllerParams p;
+  qc::PositionControllerConfig p;
   p.vehicle.mass_kg = -1.0;
   EXPECT_EQ(field_of(p), "vehicle.mass_kg");
   p = {};
@@ -369,7 +369,7 @@ TEST(PositionController, RejectsBadParameters) {
   p = {};
   p.gains.kp_per_s2.x() = NAN;
   EXPECT_EQ(field_of(p), "gains.kp_per_s2");
-  qc::AttitudeControllerParams a;
+  qc::AttitudeControllerConfig a;
   a.inertia_kgm2(0, 0) = -1.0;
   EXPECT_THROW(qc::AttitudeController{a}, quadgnc::InputError);
   a = {};
@@ -378,7 +378,7 @@ TEST(PositionController, RejectsBadParameters) {
 }
 
 TEST(CascadeController, UpdateIsAllocationFree) {
-  qc::CascadeParams p;
+  qc::CascadeConfig p;
   p.position.gains.ki_per_s3.setConstant(0.2);
   qc::CascadeController ctl(p);
   quadgnc::model::RigidBodyState x;

@@ -44,7 +44,7 @@ struct Traj {
 }  // namespace
 
 TEST(Flatness, AccelerationAttitudeRoundTrip) {
-  const qc::FlatnessParams p;
+  const qc::FlatnessConfig p;
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> ua(-8.0, 8.0);
   std::uniform_real_distribution<double> uy(-3.1, 3.1);
@@ -53,7 +53,7 @@ TEST(Flatness, AccelerationAttitudeRoundTrip) {
     const Vector3d a(ua(rng), ua(rng), ua(rng));
     const double yaw = uy(rng);
     qc::FlatState s;
-    ASSERT_EQ(qc::attitude_from_acceleration(p, a, yaw, s), qc::FlatnessStatus::Ok);
+    ASSERT_EQ(qc::attitude_from_acceleration(p, a, yaw, s), qc::FlatnessStatus::kOk);
     const Vector3d back = qc::acceleration_from_attitude(p, s.q_local_body, s.thrust_N);
     worst = std::max(worst, (back - a).norm());
     const Matrix3d r = s.q_local_body.toRotationMatrix();
@@ -74,13 +74,13 @@ TEST(Flatness, AccelerationAttitudeRoundTrip) {
 }
 
 TEST(Flatness, ThesisAnglesRoundTrip) {
-  const qc::FlatnessParams p;
+  const qc::FlatnessConfig p;
   for (double phi = -1.4; phi <= 1.4; phi += 0.35)
     for (double theta = -1.4; theta <= 1.4; theta += 0.35)
       for (double f : {3.0, 14.6, 30.0}) {
         const Vector3d a = qc::acceleration_from_thesis_angles(p, phi, theta, f);
         qc::FlatState s;
-        ASSERT_EQ(qc::attitude_from_acceleration(p, a, 0.0, s), qc::FlatnessStatus::Ok);
+        ASSERT_EQ(qc::attitude_from_acceleration(p, a, 0.0, s), qc::FlatnessStatus::kOk);
         EXPECT_NEAR(s.roll_rad, phi, 1e-12);
         EXPECT_NEAR(s.pitch_rad, theta, 1e-12);
         EXPECT_NEAR(s.thrust_N, f, 1e-12);
@@ -91,11 +91,11 @@ TEST(Flatness, ThesisAnglesRoundTrip) {
 // Case 3 is written there with sin(phi); with a_z = 0 eq. 5.12 gives
 // tan(theta) = a_y cos(phi) / g, i.e. case 4 at a_z = 0 (a typo in case 3).
 TEST(Flatness, RollPitchAgreeWithThesisSpecialCases) {
-  const qc::FlatnessParams p;
+  const qc::FlatnessConfig p;
   auto angles = [&](double ax, double ay, double az) {
     qc::FlatState s;
     EXPECT_EQ(qc::attitude_from_acceleration(p, Vector3d(ax, ay, az), 0.0, s),
-              qc::FlatnessStatus::Ok);
+              qc::FlatnessStatus::kOk);
     return std::make_pair(s.roll_rad, s.pitch_rad);
   };
   const double ax = 1.7, ay = -2.3, az = 0.9;
@@ -126,15 +126,15 @@ TEST(Flatness, RollPitchAgreeWithThesisSpecialCases) {
 }
 
 TEST(Flatness, RatesAndAngularAccelerationsMatchFiniteDifferences) {
-  const qc::FlatnessParams p;
+  const qc::FlatnessConfig p;
   const Traj tr;
   const double h = 1e-5;
   double worst_w = 0.0, worst_wd = 0.0, worst_tau = 0.0;
   for (double t = 0.0; t < 12.0; t += 0.173) {
     qc::FlatState m, c, q;
-    ASSERT_EQ(qc::flat_state(p, tr.at(t - h), m), qc::FlatnessStatus::Ok);
-    ASSERT_EQ(qc::flat_state(p, tr.at(t), c), qc::FlatnessStatus::Ok);
-    ASSERT_EQ(qc::flat_state(p, tr.at(t + h), q), qc::FlatnessStatus::Ok);
+    ASSERT_EQ(qc::flat_state(p, tr.at(t - h), m), qc::FlatnessStatus::kOk);
+    ASSERT_EQ(qc::flat_state(p, tr.at(t), c), qc::FlatnessStatus::kOk);
+    ASSERT_EQ(qc::flat_state(p, tr.at(t + h), q), qc::FlatnessStatus::kOk);
     // R_dot = R [w]x  =>  w = vee(R^T R_dot).
     const Matrix3d rdot = (q.R_local_body - m.R_local_body) / (2 * h);
     const Vector3d w_fd = vee(c.R_local_body.transpose() * rdot);
@@ -153,7 +153,7 @@ TEST(Flatness, RatesAndAngularAccelerationsMatchFiniteDifferences) {
 }
 
 TEST(Flatness, LevelHoverAndPureYawRate) {
-  const qc::FlatnessParams p;
+  const qc::FlatnessConfig p;
   quadgnc::model::ReferenceSample r;
   r.yaw_rad = 1.0;
   r.yaw_rate_radps = 0.5;
@@ -167,14 +167,14 @@ TEST(Flatness, LevelHoverAndPureYawRate) {
 }
 
 TEST(Flatness, FailsClearlyWhenThrustCannotPoint) {
-  const qc::FlatnessParams p;
+  const qc::FlatnessConfig p;
   qc::FlatState s;
   EXPECT_EQ(qc::attitude_from_acceleration(p, Vector3d(1, 0, -kG), 0.0, s),
-            qc::FlatnessStatus::ThrustNotUpward);
+            qc::FlatnessStatus::kThrustNotUpward);
   EXPECT_EQ(qc::attitude_from_acceleration(p, Vector3d(0, 0, -12.0), 0.0, s),
-            qc::FlatnessStatus::ThrustNotUpward);
+            qc::FlatnessStatus::kThrustNotUpward);
   EXPECT_EQ(qc::attitude_from_acceleration(p, Vector3d(NAN, 0, 0), 0.0, s),
-            qc::FlatnessStatus::InvalidInput);
+            qc::FlatnessStatus::kInvalidInput);
   quadgnc::model::ReferenceSample r;
   r.a_local = Vector3d(0, 0, -10.0);
   try {
@@ -186,11 +186,11 @@ TEST(Flatness, FailsClearlyWhenThrustCannotPoint) {
   r.a_local = Vector3d::Zero();
   r.jerk_local.x() = INFINITY;
   EXPECT_THROW((void)qc::flat_state_or_throw(p, r), quadgnc::InputError);
-  EXPECT_STREQ(qc::to_string(qc::FlatnessStatus::ThrustNotUpward), "thrust_not_upward");
+  EXPECT_STREQ(qc::to_string(qc::FlatnessStatus::kThrustNotUpward), "thrust_not_upward");
 }
 
 TEST(Flatness, AllocationFree) {
-  const qc::FlatnessParams p;
+  const qc::FlatnessConfig p;
   const Traj tr;
   qc::FlatState s;
   quadgnc::test::AllocationScope scope;

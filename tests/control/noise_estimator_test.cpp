@@ -154,7 +154,7 @@ TEST(NoiseEstimator, RejectsBadDesigns) {
   const auto m = qm::make_vertical_model(1e-3);
   EXPECT_THROW(qc::ChainNoiseEstimator(m, 0.0), quadgnc::InputError);
   EXPECT_THROW(qc::ChainNoiseEstimator(m, 1000.0), quadgnc::InputError);
-  qc::EmcParams p;
+  qc::EmcConfig p;
   p.translation_bandwidth_radps = -1.0;
   try {
     qc::EmcEstimator e(p, 9.81);
@@ -173,9 +173,9 @@ TEST(NoiseEstimator, RejectsBadDesigns) {
 }
 
 TEST(EmcCascade, OffIsThePlainCascadeAndOnIsAllocationFree) {
-  qc::CascadeParams off;
+  qc::CascadeConfig off;
   off.emc.enabled = false;
-  qc::CascadeParams on;
+  qc::CascadeConfig on;
   qc::CascadeController c_off(off), c_on(on);
   quadgnc::model::ReferenceSample ref;
   ref.p_local = Eigen::Vector3d(0.1, -0.2, 1.0);

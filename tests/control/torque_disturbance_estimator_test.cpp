@@ -8,14 +8,14 @@
 #include <complex>
 
 #include "quadgnc/error.hpp"
-#include "quadgnc/model/vehicle_params.hpp"
+#include "quadgnc/model/vehicle_config.hpp"
 
 namespace quadgnc::control {
 namespace {
 
 // The error dynamics A - L C have exactly the designed poles exp(-w {1, 1.25} Ts).
 TEST(TorqueDisturbanceEstimator, ErrorDynamicsHaveTheDesignedPoles) {
-  const Eigen::Matrix3d I = model::VehicleParams{}.inertia_kgm2;
+  const Eigen::Matrix3d I = model::VehicleConfig{}.inertia_kgm2;
   for (double Ts : {1e-3, 5e-3, 2e-2}) {
     for (double w : {1.0, 5.0, 20.0}) {
       const TorqueDisturbanceEstimator est(w, Ts, I);
@@ -32,7 +32,7 @@ TEST(TorqueDisturbanceEstimator, ErrorDynamicsHaveTheDesignedPoles) {
 // A rigid body under a constant unknown torque: the estimate converges to it,
 // through the gyroscopic coupling of a spinning body.
 TEST(TorqueDisturbanceEstimator, ConvergesToAConstantTorqueOnASpinningBody) {
-  const Eigen::Matrix3d I = model::VehicleParams{}.inertia_kgm2;
+  const Eigen::Matrix3d I = model::VehicleConfig{}.inertia_kgm2;
   const double Ts = 1e-3;
   TorqueDisturbanceEstimator est(5.0, Ts, I);
   const Eigen::Vector3d tau_d(0.02, -0.035, 0.0);  // N m, unknown to the estimator

@@ -42,7 +42,7 @@ TEST(EmcFlight, HoverWithWindAndMassErrorOnVersusOff) {
   // PD alone, steady state (nominal m, true m_t = 1.1 m, Kp = wn^2 = 1.44):
   // vertical m (g + Kp e_z) = m_t g  -> e_z = 0.1 g / Kp = 0.681 m;
   // horizontal m Kp e_x = F           -> e_x = F / (m Kp)  = 0.233 m.
-  const model::VehicleParams v;
+  const model::VehicleConfig v;
   const double kp = 1.44;
   const double ez = kMassError * v.gravity_mps2 / kp;
   const double ex = kWind_N / (v.mass_kg * kp);
@@ -75,7 +75,7 @@ TEST(EmcFlight, DisturbanceEstimateConvergesToNewton) {
   // fed f b3 / m (nominal), so D = a_true - (f b3 / m - g e_z) is
   //   D_x = F_x / m,   D_z = g (1 - m_t / m) = -0.1 g.
   const FlightResult r = fly(hover_wind(true));
-  const model::VehicleParams v;
+  const model::VehicleConfig v;
   const Eigen::Vector3d d_true(kWind_N / v.mass_kg, 0.0, -kMassError * v.gravity_mps2);
   const Eigen::Vector3d d = r.summary.final_disturbance_accel_local_mps2;
   EXPECT_LT((d - d_true).norm(), 0.005) << d.transpose() << " vs " << d_true.transpose();
@@ -104,7 +104,7 @@ TEST(EmcFlight, YawTorqueDisturbanceIsRejected) {
   };
   const FlightResult on = fly(cfg(true));
   const FlightResult off = fly(cfg(false));
-  const model::VehicleParams v;
+  const model::VehicleConfig v;
   const double psi_e = 0.01 / (v.inertia_kgm2(2, 2) * 16.0);  // wn_yaw = 4 rad/s
   const double yaw_off = off.samples.back().yaw_deg * std::numbers::pi / 180.0;
   const double yaw_on = on.samples.back().yaw_deg * std::numbers::pi / 180.0;

@@ -33,7 +33,7 @@ TEST(FaultFlight, RotorAtSeventyPercentIsRejected) {
   // The healthy rotors carry what the weak one lost: the weak rotor's actual
   // force is 0.7 of its command, and the total still holds m g.
   const SampleRecord& last = r.samples.back();
-  const model::VehicleParams v;
+  const model::VehicleConfig v;
   EXPECT_NEAR(last.rotor_force_N.sum(), v.mass_kg * v.gravity_mps2, 0.02);
   EXPECT_GT(r.summary.min_altitude_m, 2.5);
   // EMC absorbs the thrust deficit and the yaw-torque imbalance it causes.

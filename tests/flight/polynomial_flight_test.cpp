@@ -28,7 +28,7 @@ TEST(PolynomialFlight, ReachesTenMetreTargetWithinFiveCentimetres) {
   EXPECT_GE(s.time_to_target_s, 8.0);  // t_f* = 10 s: cannot arrive much earlier
   EXPECT_LE(s.time_to_target_s, 11.0);
   // Rotors stayed inside their limits and the vehicle above ground.
-  const model::VehicleParams v;
+  const model::VehicleConfig v;
   EXPECT_LE(s.max_rotor_force_N, v.rotor_force_max_N + 1e-9);
   EXPECT_GE(s.min_altitude_m, 0.0);
   EXPECT_DOUBLE_EQ(s.saturation_time_s, 0.0);
@@ -43,7 +43,7 @@ TEST(PolynomialFlight, ThrustMatchesNewtonAtPeakAcceleration) {
   // Independent check of the loop's physics: at every sample the actual
   // thrust must be close to m |a + g e_z| of the reference acceleration.
   const FlightResult r = fly(thesis_polynomial());
-  const model::VehicleParams v;
+  const model::VehicleConfig v;
   double worst = 0.0;
   for (const auto& s : r.samples) {
     const double expected =

@@ -8,7 +8,7 @@
 //   - TBVP (thesis and tilt presets): targets 1 m - 1 km away with a horizon
 //     1.2-2x the least time of the rate bound (and of the velocity box when
 //     there is one), which is feasible.
-// Each answer: status solved within MpcQpOptions{}.max_iterations; the plan
+// Each answer: status solved within MpcQpConfig{}.max_iterations; the plan
 // re-simulated from its accelerations meets every bound and terminal row;
 // the objective recomputed from the accelerations equals the solver's; and
 // the KKT conditions hold on the QP rebuilt here from the formulation's
@@ -221,7 +221,7 @@ struct SweepStats {
 
 void solve_and_certify(const Case& c, SweepStats& stats) {
   MpcGuidanceSolver s;
-  const quadgnc::opt::MpcQpOptions options;  // the defaults, iteration limit included
+  const quadgnc::opt::MpcQpConfig options;  // the defaults, iteration limit included
   s.setup(c.f, options);
   const auto& sum = s.solve(c.f);
   ++stats.cases;
@@ -309,7 +309,7 @@ TEST(ColdStartSweep, FixedFloorAloneDoesNotReachTheFarStep) {
   MpcFormulation f = quadgnc::guidance::make_formulation(MpcPreset::kThesisTracking, 150);
   f.p0_m = Vector3d(0, 0, 2);
   for (int k = 1; k <= 150; ++k) f.pref_m[k] = Vector3d(100, 0, 2);
-  quadgnc::opt::MpcQpOptions options;
+  quadgnc::opt::MpcQpConfig options;
   options.scaled_start = false;
   MpcGuidanceSolver s;
   s.setup(f, options);

@@ -186,7 +186,7 @@ TEST(MpcFallback, InaccurateButUsablePlanIsFlownAndFlagged) {
   const double objective = full.objective;
   int limit = 0;
   for (int m = needed - 1; m >= 1 && limit == 0; --m) {
-    quadgnc::opt::MpcQpOptions o = c.solver;
+    quadgnc::opt::MpcQpConfig o = c.solver;
     o.max_iterations = m;
     s.setup(f, o);
     if (s.solve(f).status == quadgnc::opt::SolveStatus::kSolvedInaccurate) limit = m;
@@ -201,7 +201,7 @@ TEST(MpcFallback, InaccurateButUsablePlanIsFlownAndFlagged) {
   in.p_local = start;
   const auto step = g.update(in);
   EXPECT_EQ(step.status, GuidanceStatus::kPlannedInaccurate);
-  EXPECT_EQ(step.solver_status, "solved_inaccurate");
+  EXPECT_EQ(step.solver_status, quadgnc::opt::SolveStatus::kSolvedInaccurate);
   EXPECT_TRUE(step.fallback_reason.empty());
   EXPECT_EQ(step.a_cmd_local, g.solver().acceleration(0));  // the plan's first move, not a brake
   EXPECT_GT(step.a_cmd_local.x(), 0.0);                     // toward the reference

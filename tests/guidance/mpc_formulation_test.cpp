@@ -60,7 +60,7 @@ struct SolverPair {
 };
 template <typename Change>
 void solve_both(const MpcFormulation& f, Change change, SolverPair& p) {
-  quadgnc::opt::MpcQpOptions o;
+  quadgnc::opt::MpcQpConfig o;
   p.on.setup(f, o);
   change(o);
   p.off.setup(f, o);
@@ -163,7 +163,7 @@ TEST(MpcFormulation, TiltMoveHasNoActiveBoundAndEndsAtTheUnconstrainedCheck) {
     const MpcFormulation f = StandardProblem(name).initial();
     SolverPair p;
     solve_both(
-        f, [](quadgnc::opt::MpcQpOptions& o) { o.unconstrained_check = false; }, p);
+        f, [](quadgnc::opt::MpcQpConfig& o) { o.unconstrained_check = false; }, p);
     const auto& [on, off, a, b] = p;
     ASSERT_EQ(a.status, SolveStatus::kSolved) << name;
     ASSERT_EQ(b.status, SolveStatus::kSolved) << name;
@@ -193,7 +193,7 @@ TEST(MpcFormulation, TrackingCrossoverSkipsTheLastFourIterations) {
   const MpcFormulation f = StandardProblem("tracking-thesis-N150").initial();
   SolverPair p;
   solve_both(
-      f, [](quadgnc::opt::MpcQpOptions& o) { o.polish = false; }, p);
+      f, [](quadgnc::opt::MpcQpConfig& o) { o.polish = false; }, p);
   const auto& [on, off, a, b] = p;
   ASSERT_EQ(a.status, SolveStatus::kSolved) << a.BriefReport();
   ASSERT_EQ(b.status, SolveStatus::kSolved) << b.BriefReport();
@@ -249,7 +249,7 @@ TEST_P(StandardRun, ObjectiveWithinOneMillionthOfTheOptimumAlongTheRun) {
   // former test stopped 2.7e-6 above J* = 0.70). Every sample of the run.
   const StandardProblem sp(GetParam());
   MpcFormulation f = sp.initial();
-  quadgnc::opt::MpcQpOptions tight;
+  quadgnc::opt::MpcQpConfig tight;
   tight.tol_gap = tight.tol_gap_abs = 1e-16;
   tight.tol_dual = tight.tol_primal = 1e-12;
   tight.max_iterations = 200;
@@ -462,7 +462,7 @@ std::vector<ActiveStart> active_start_family() {
 }
 
 TEST(MpcFormulation, ThesisTbvpFromActiveRateStartSolves) {
-  quadgnc::opt::MpcQpOptions o;
+  quadgnc::opt::MpcQpConfig o;
   o.max_iterations = 60;
   std::array<MpcFormulation, 2> f = {
       quadgnc::guidance::make_formulation(MpcPreset::kThesisTbvp, 600),

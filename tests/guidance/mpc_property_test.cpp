@@ -117,7 +117,7 @@ void check_preset(MpcPreset preset, std::uint64_t seed, int cases) {
     ASSERT_LE(quadgnc::guidance::formulation_violation(f, witness), 1e-9)
         << "case " << c << ": the generator's witness must be feasible";
     MpcGuidanceSolver s;
-    quadgnc::opt::MpcQpOptions o;
+    quadgnc::opt::MpcQpConfig o;
     o.max_iterations = 200;
     s.setup(f, o);
     const auto& sum = s.solve(f);

@@ -36,13 +36,13 @@ TEST(PolynomialGuidance, ReproducesThesisOptimum) {
   expected << 1.68, -2.688, 1.008, -0.1344, 0.00588;
   for (int i = 0; i < 3; ++i) {
     EXPECT_DOUBLE_EQ(plan.axis(i).t_f_s, 10.0);
-    EXPECT_EQ(plan.time_search(i), qg::TimeSearchResult::AtMax);
+    EXPECT_EQ(plan.time_search(i), qg::TimeSearchResult::kAtMax);
     for (int k = 0; k < 5; ++k)
       EXPECT_NEAR(plan.axis(i).coefficients(k), expected(k), 1e-12 * (1.0 + std::abs(expected(k))))
           << "axis " << i << " C" << k;
   }
   // Per-axis option gives the same answer here (all axes alike).
-  qg::PolynomialOptions o;
+  qg::PolynomialConfig o;
   o.per_axis_time = true;
   const qg::PolynomialPlan per = qg::plan_polynomial(thesis_problem(), o);
   for (int i = 0; i < 3; ++i) EXPECT_DOUBLE_EQ(per.axis(i).t_f_s, 10.0);
@@ -207,7 +207,7 @@ double dense_argmin(const std::function<double(double)>& f, double lo, double hi
 
 TEST(PolynomialGuidance, RefinementFindsInteriorMinimum) {
   const qg::PolynomialProblem p = interior_problem();
-  qg::PolynomialOptions o;
+  qg::PolynomialConfig o;
   o.t_min_s = 1.0;
   o.t_max_s = 1.9;
   o.per_axis_time = true;
@@ -220,7 +220,7 @@ TEST(PolynomialGuidance, RefinementFindsInteriorMinimum) {
   const double t_dense = dense_argmin(f, o.t_min_s, o.t_max_s, 200000, &fmin);
   ASSERT_GT(t_dense, o.t_min_s + 0.1);
   ASSERT_LT(t_dense, o.t_max_s - 0.1);
-  EXPECT_EQ(plan.time_search(0), qg::TimeSearchResult::Interior);
+  EXPECT_EQ(plan.time_search(0), qg::TimeSearchResult::kInterior);
   EXPECT_NEAR(plan.axis(0).t_f_s, t_dense, 1e-3);
   EXPECT_LE(plan.axis(0).cost, fmin * (1.0 + 1e-12));
   // Stationarity: the refined point is a minimum to first order.
@@ -233,7 +233,7 @@ TEST(PolynomialGuidance, RefinementFindsInteriorMinimum) {
 
 TEST(PolynomialGuidance, CommonTimeMinimisesSumOfCosts) {
   const qg::PolynomialProblem p = interior_problem();
-  qg::PolynomialOptions o;
+  qg::PolynomialConfig o;
   o.t_min_s = 1.0;
   o.t_max_s = 1.9;
   const qg::PolynomialPlan common = qg::plan_polynomial(p, o);
@@ -259,7 +259,7 @@ TEST(PolynomialGuidance, CommonTimeMinimisesSumOfCosts) {
 }
 
 TEST(PolynomialGuidance, RejectsBadTimeBoundsAndNaN) {
-  auto field_of = [](const qg::PolynomialProblem& p, const qg::PolynomialOptions& o) {
+  auto field_of = [](const qg::PolynomialProblem& p, const qg::PolynomialConfig& o) {
     try {
       (void)qg::plan_polynomial(p, o);
     } catch (const quadgnc::InputError& e) {
@@ -267,7 +267,7 @@ TEST(PolynomialGuidance, RejectsBadTimeBoundsAndNaN) {
     }
     return std::string("<none>");
   };
-  qg::PolynomialOptions o;
+  qg::PolynomialConfig o;
   o.t_min_s = 0.0;
   EXPECT_EQ(field_of(thesis_problem(), o), "options.t_min_s");
   o.t_min_s = -1.0;
@@ -371,7 +371,7 @@ TEST(PolynomialEnvelope, DetectsUndershootBelowGround) {
   p.position_m = Vector3d(0, 0, 1.0);
   p.velocity_mps = Vector3d(0, 0, -3.0);
   p.target_position_m = Vector3d(0, 0, 0.2);
-  qg::PolynomialOptions o;
+  qg::PolynomialConfig o;
   o.t_min_s = o.t_max_s = 3.0;
   const qg::PolynomialPlan plan = qg::plan_polynomial(p, o);
   qg::PolynomialBounds b;

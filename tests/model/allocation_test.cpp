@@ -17,7 +17,7 @@ namespace {
 constexpr double kPi = std::numbers::pi;
 }
 
-TEST(VehicleParams, BoreaDefaultsAndValidation) {
+TEST(VehicleConfig, BoreaDefaultsAndValidation) {
   const auto p = qmod::borea();
   EXPECT_EQ(p.mass_kg, 1.49);
   EXPECT_EQ(p.inertia_kgm2(0, 0), 17.2e-3);
@@ -26,7 +26,7 @@ TEST(VehicleParams, BoreaDefaultsAndValidation) {
   EXPECT_EQ(p.arm_length_m, 0.25);
   EXPECT_EQ(p.rotor_count, 4);
   EXPECT_NO_THROW(p.validate());
-  auto expect_field = [](qmod::VehicleParams q, const std::string& field) {
+  auto expect_field = [](qmod::VehicleConfig q, const std::string& field) {
     try {
       q.validate();
       ADD_FAILURE() << "no throw for " << field;

@@ -145,7 +145,7 @@ TEST(Navigator, DelayedGpsIsAlignedWithItsSampleTime) {
     s.stamp_gps = stamped;
     const auto traj = qt::circle(3.0, 0.5, 2.0, 0.0, 6.0);  // 1.5 m/s after 6 s parked
     qt::SyntheticFlight flight(traj, s, 11);
-    qn::NavigatorParams p;
+    qn::NavigatorConfig p;
     p.ekf.gps_position_std_m = 0.01;
     p.ekf.gps_velocity_std_mps = 0.01;
     p.ekf.gps_max_position_gain = 1.0;  // the re-acquisition caps are for a metre-class GPS
@@ -277,7 +277,7 @@ TEST(Navigator, StepsAllocateNothing) {
 }
 
 TEST(Navigator, BadParamsNameTheField) {
-  qn::NavigatorParams p;
+  qn::NavigatorConfig p;
   p.ekf.gyro_noise_density_radps_per_sqrt_hz = 0;
   try {
     qn::Navigator nav(p);

@@ -20,8 +20,8 @@ namespace {
 using namespace quadgnc::test_support;  // Mpc, load, dense, expect_kkt
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
+using quadgnc::opt::MpcQpConfig;
 using quadgnc::opt::MpcQpDims;
-using quadgnc::opt::MpcQpOptions;
 using quadgnc::opt::MpcQpSolver;
 using quadgnc::opt::MpcQpSolverX;
 using quadgnc::opt::SolveStatus;
@@ -120,7 +120,7 @@ TEST_P(RandomMpc, MatchesDenseReferenceAndSatisfiesKkt) {
     const bool soft = seed % 2 == 0;
     Mpc p = random_mpc(sz.N, sz.nx, sz.nu, sz.nt, seed * 7919u + sz.N, true, soft);
     MpcQpSolverX s;
-    MpcQpOptions opt;
+    MpcQpConfig opt;
     opt.presolve_check = false;  // random problems: feasibility by construction below
     load(p, s, opt);
     const auto& sum = s.solve();
@@ -184,7 +184,7 @@ Mpc boxed_around_unconstrained(int N, int nx, int nu, int nt, unsigned seed, dou
   Mpc p = random_mpc(N, nx, nu, nt, seed, false);
   for (auto& Q : p.Q) Q += 0.1 * MatrixXd::Identity(nx, nx);
   MpcQpSolverX ref;
-  MpcQpOptions opt;
+  MpcQpConfig opt;
   opt.unconstrained_check = false;
   load(p, ref, opt);
   EXPECT_EQ(ref.solve().status, SolveStatus::kSolved);
@@ -206,7 +206,7 @@ Mpc boxed_around_unconstrained(int N, int nx, int nu, int nt, unsigned seed, dou
 // Solves p with the unconstrained check on and off (off: the interior-point
 // iteration from the cold point, an independent path); both must solve.
 void solve_check_on_off(const Mpc& p, MpcQpSolverX& on, MpcQpSolverX& off) {
-  MpcQpOptions opt;
+  MpcQpConfig opt;
   load(p, on, opt);
   opt.unconstrained_check = false;
   load(p, off, opt);
@@ -279,7 +279,7 @@ Mpc p_with_x0(Mpc p, const VectorXd& x0) {
 
 // Solves p (no presolve) with the given active-set limit.
 const quadgnc::opt::MpcQpSummary& solve_with_limit(const Mpc& p, MpcQpSolverX& s, int limit) {
-  MpcQpOptions opt;
+  MpcQpConfig opt;
   opt.presolve_check = false;
   opt.active_set_limit = limit;
   load(p, s, opt);
@@ -300,7 +300,7 @@ TEST(MpcQp, ActiveSetPhaseFindsTheInteriorPointOptimum) {
   for (const Size& sz : sizes) {
     for (unsigned seed = 1; seed <= 24; ++seed) {
       Mpc p = random_mpc(sz.N, sz.nx, sz.nu, sz.nt, 5000u + 31u * seed + sz.N, true, false);
-      MpcQpOptions on_opt, off_opt;
+      MpcQpConfig on_opt, off_opt;
       on_opt.presolve_check = off_opt.presolve_check = false;
       off_opt.active_set_limit = 0;
       MpcQpSolverX on, off;
@@ -387,7 +387,7 @@ TEST(MpcQp, WarmCheckTakesBothPathsAndAlwaysTheColdAnswer) {
   // every 16th request. Over 40 re-solves with a moving x0 both paths must
   // be taken, and every answer is the cold optimum.
   Mpc p = random_mpc(20, 4, 2, 2, 5101u, true, false);
-  MpcQpOptions opt;
+  MpcQpConfig opt;
   opt.presolve_check = false;
   MpcQpSolverX s, cold;
   load(p, s, opt);
@@ -418,8 +418,8 @@ TEST(MpcQp, WarmCheckTakesBothPathsAndAlwaysTheColdAnswer) {
 // solved once before.
 template <class Resolves>
 std::size_t allocations_of(const Mpc& p, MpcQpSolverX& s, Resolves&& resolves,
-                           int active_set_limit = MpcQpOptions{}.active_set_limit) {
-  MpcQpOptions opt;
+                           int active_set_limit = MpcQpConfig{}.active_set_limit) {
+  MpcQpConfig opt;
   opt.presolve_check = false;
   opt.active_set_limit = active_set_limit;
   load(p, s, opt);
@@ -435,7 +435,7 @@ TEST(MpcQp, AFailedWarmCheckStillWarmStarts) {
   // fails, and the warm-started iteration runs from the kept iterate (not a
   // cold start) to the same optimum, allocating nothing.
   const Mpc p = random_mpc(20, 4, 2, 2, 5101u, true, false);
-  MpcQpOptions opt;
+  MpcQpConfig opt;
   opt.presolve_check = false;
   MpcQpSolverX s;
   load(p, s, opt);
@@ -491,7 +491,7 @@ TEST(MpcQp, ReusedFactorizationFollowsTheData) {
       ASSERT_EQ(s.solve().status, SolveStatus::kSolved);
       EXPECT_TRUE(s.summary().reused_factorization);
       EXPECT_EQ(s.summary().unconstrained_optimum, margin > 0.0);
-      MpcQpOptions opt;
+      MpcQpConfig opt;
       int horizon = p.N;
       switch (change) {
         case kA:
@@ -575,7 +575,7 @@ TEST(MpcQp, CrossoverEndsTheIterationOnTheSameOptimum) {
   for (const Size& sz : sizes) {
     for (unsigned seed = 1; seed <= 16; ++seed) {
       Mpc p = random_mpc(sz.N, sz.nx, sz.nu, sz.nt, 7000u + 37u * seed + sz.N, true, false);
-      MpcQpOptions on_opt, off_opt;
+      MpcQpConfig on_opt, off_opt;
       on_opt.presolve_check = off_opt.presolve_check = false;
       on_opt.active_set_limit = off_opt.active_set_limit = 0;
       off_opt.polish = false;
@@ -736,7 +736,7 @@ TEST(MpcQp, UnreachableTerminalStateIsPrimalInfeasible) {
     EXPECT_EQ(s.solve().status, SolveStatus::kPrimalInfeasible);  // presolve
   }
   MpcQpSolverX s;
-  MpcQpOptions opt;
+  MpcQpConfig opt;
   opt.presolve_check = false;  // detection during the iterations
   load(p, s, opt);
   const auto& sum = s.solve();
@@ -752,7 +752,7 @@ TEST(MpcQp, UnboundedIsDualInfeasible) {
     p.S[k].setZero();
   }
   MpcQpSolverX s;
-  MpcQpOptions opt;
+  MpcQpConfig opt;
   opt.regularization = 0.0;
   load(p, s, opt);
   const auto status = s.solve().status;
@@ -767,7 +767,7 @@ TEST_P(WarmStart, GivesTheColdSolution) {
   // Parameter: the warm start's projected Newton step on or off.
   Mpc p = random_mpc(20, 4, 2, 2, 77, true);
   MpcQpSolverX s;
-  MpcQpOptions opt;
+  MpcQpConfig opt;
   opt.presolve_check = false;
   opt.warm_projection = GetParam();
   load(p, s, opt);
@@ -816,7 +816,7 @@ TEST(MpcQp, TerminalFoldGivesTheFullHorizonSolution) {
       // Re-target the terminal rows on a trajectory of the changed dynamics.
       make_feasible(p, std::vector<VectorXd>(cs.N, VectorXd::Zero(cs.nu)));
     }
-    MpcQpOptions opt;
+    MpcQpConfig opt;
     opt.presolve_check = false;
     MpcQpSolverX folded, full;
     load(p, folded, opt);
@@ -857,7 +857,7 @@ TEST(MpcQp, ObjectiveConstantShiftsTheObjectiveAndTightensTheGapTest) {
   // constant that cancels the optimum (f + c ~ 0) makes the test refer to the
   // small remainder: the solve continues until |f - f*| is small against it.
   Mpc p = random_mpc(15, 4, 2, 0, 4242u, true);
-  MpcQpOptions opt;
+  MpcQpConfig opt;
   opt.presolve_check = false;
   MpcQpSolverX plain, shifted, cancel;
   load(p, plain, opt);
@@ -883,7 +883,7 @@ TEST(MpcQp, EveryColdStartReachesTheSameOptimum) {
   // paths to one strictly convex optimum.
   for (unsigned seed = 1; seed <= 6; ++seed) {
     Mpc p = random_mpc(15, 4, 2, seed % 2 == 0 ? 2 : 0, 313u * seed, true, seed % 3 == 0);
-    MpcQpOptions opt;
+    MpcQpConfig opt;
     opt.presolve_check = false;
     MpcQpSolverX a, b, c;
     load(p, a, opt);
@@ -914,7 +914,7 @@ TEST(MpcQp, ZeroWidthBoxesFixTheComponent) {
   // NaN at the first iteration) and end exactly on the value.
   for (unsigned seed : {99u, 100u, 101u}) {
     Mpc p = random_mpc(12, 3, 2, seed == 101u ? 1 : 0, seed, true);
-    MpcQpOptions opt;
+    MpcQpConfig opt;
     opt.presolve_check = false;
     MpcQpSolverX free_solver;
     load(p, free_solver, opt);
@@ -942,7 +942,7 @@ TEST(MpcQp, NewtonRefinementSolvesEveryTerminalProblem) {
   // off, so that the iteration solves them all), one of them ends
   // solved-inaccurate; with the refinement none does. The default (phase on)
   // must solve them all too.
-  for (const int limit : {0, MpcQpOptions{}.active_set_limit}) {
+  for (const int limit : {0, MpcQpConfig{}.active_set_limit}) {
     for (unsigned seed = 1; seed <= 60; ++seed) {
       for (int variant = 0; variant < 3; ++variant) {
         Mpc p =
@@ -968,7 +968,7 @@ TEST(MpcQp, FixedComponentsKeepTheFreeOptimumOnManySeeds) {
     for (int variant = 0; variant < 3; ++variant) {
       Mpc p = random_mpc(12 + 4 * variant, 3 + variant % 2, 2, variant == 1 ? 2 : 0, 1000u + seed,
                          true, variant == 2);
-      MpcQpOptions opt;
+      MpcQpConfig opt;
       opt.presolve_check = false;
       MpcQpSolverX free_solver;
       load(p, free_solver, opt);
@@ -1001,7 +1001,7 @@ TEST(MpcQp, BlockedWarmStartRestartsAndSolves) {
   // moved far, every slack of the old point near zero) must still end at the
   // cold optimum, with or without the restart rule.
   Mpc p = random_mpc(20, 4, 2, 0, 4242, true);
-  MpcQpOptions opt;
+  MpcQpConfig opt;
   opt.presolve_check = false;
   int solved = 0;
   for (bool restart : {true, false}) {
@@ -1031,7 +1031,7 @@ TEST(MpcQp, RepeatedlyBlockedWarmStartsBackOffToColdStarts) {
   // (the same x0 again) resets the count. Every answer equals a cold solve of
   // the same problem, and limit 0 tries every warm start.
   Mpc p = random_mpc(20, 4, 2, 0, 4242, true);
-  MpcQpOptions opt;
+  MpcQpConfig opt;
   opt.presolve_check = false;
   opt.drop_redundant_rows = false;
   // Floors at which this problem's flips block every time (at the default
@@ -1090,7 +1090,7 @@ TEST(MpcQp, RedundantStateRowsAreLeftOutWithoutChangingTheSolution) {
   p.x0 = VectorXd::Zero(2);
   // The presolve that drops the rows runs only for the interior-point
   // iteration: the active-set phase (which would solve this) is off.
-  MpcQpOptions with, without;
+  MpcQpConfig with, without;
   with.active_set_limit = without.active_set_limit = 0;
   without.drop_redundant_rows = false;
   MpcQpSolverX a, b;
@@ -1139,7 +1139,7 @@ TEST(MpcQp, ShrinkingHorizonSolvesTheShorterProblem) {
     p.ulb[k] = q.ulb[k], p.uub[k] = q.uub[k], p.w[k] = q.w[k];
   }
   p.C = q.C, p.d = q.d, p.x0 = q.x0;
-  MpcQpOptions opt;
+  MpcQpConfig opt;
   opt.presolve_check = false;
   MpcQpSolverX big;
   load(p, big, opt);
@@ -1161,7 +1161,7 @@ template <int NX, int NU>
 void zero_allocations(int nx, int nu, int nt) {
   Mpc p = random_mpc(15, nx, nu, nt, 99, true, true);
   MpcQpSolver<NX, NU> s;
-  MpcQpOptions opt;
+  MpcQpConfig opt;
   opt.presolve_check = true;
   load(p, s, opt);
   s.solve();  // first solve outside the scope (nothing lazy should remain)
@@ -1229,7 +1229,7 @@ TEST(MpcQp, ZeroAllocationsDynamicWithTerminal) {
 TEST(MpcQp, IterationAndTimeLimitsAreHonoured) {
   Mpc p = random_mpc(30, 6, 3, 0, 4, true);
   MpcQpSolverX s;
-  MpcQpOptions opt;
+  MpcQpConfig opt;
   opt.presolve_check = false;
   opt.max_iterations = 2;
   load(p, s, opt);
@@ -1273,34 +1273,34 @@ TEST(MpcQp, InvalidInputThrowsInputErrorNamingTheField) {
                quadgnc::InputError);
   EXPECT_THROW(s.set_horizon(4), quadgnc::InputError);
   EXPECT_THROW(s.set_input_bounds(3, VectorXd::Zero(1), VectorXd::Zero(1)), quadgnc::InputError);
-  MpcQpOptions opt;
+  MpcQpConfig opt;
   opt.fraction_to_boundary = 1.5;
   EXPECT_NE(opt.validate().find("fraction_to_boundary"), std::string::npos);
   try {
     opt.check();
     FAIL();
   } catch (const quadgnc::InputError& e) {
-    EXPECT_EQ(e.field(), "MpcQpOptions.fraction_to_boundary");
+    EXPECT_EQ(e.field(), "MpcQpConfig.fraction_to_boundary");
   }
-  for (double MpcQpOptions::*field :
-       {&MpcQpOptions::projection_floor, &MpcQpOptions::warm_floor, &MpcQpOptions::tol_gap_abs,
-        &MpcQpOptions::tol_gap_objective, &MpcQpOptions::fold_condition_limit}) {
-    MpcQpOptions bad;
+  for (double MpcQpConfig::*field :
+       {&MpcQpConfig::projection_floor, &MpcQpConfig::warm_floor, &MpcQpConfig::tol_gap_abs,
+        &MpcQpConfig::tol_gap_objective, &MpcQpConfig::fold_condition_limit}) {
+    MpcQpConfig bad;
     bad.*field = 0.0;
     EXPECT_FALSE(bad.validate().empty());
   }
-  MpcQpOptions bad_fold;
+  MpcQpConfig bad_fold;
   bad_fold.fold_condition_limit = std::numeric_limits<double>::infinity();
   EXPECT_NE(bad_fold.validate().find("fold_condition_limit"), std::string::npos);
-  MpcQpOptions bad_backoff;
+  MpcQpConfig bad_backoff;
   bad_backoff.warm_backoff_limit = -1;
   EXPECT_NE(bad_backoff.validate().find("warm_backoff_limit"), std::string::npos);
   for (int refinements : {-1, 11}) {
-    MpcQpOptions bad_refinement;
+    MpcQpConfig bad_refinement;
     bad_refinement.newton_refinement = refinements;
     EXPECT_NE(bad_refinement.validate().find("newton_refinement"), std::string::npos);
   }
-  EXPECT_TRUE(MpcQpOptions{}.validate().empty());
+  EXPECT_TRUE(MpcQpConfig{}.validate().empty());
   EXPECT_THROW((MpcQpSolver<3, 1>{}.setup({.horizon = 3, .nx = 2, .nu = 1})), quadgnc::InputError);
 }
 
@@ -1326,7 +1326,7 @@ void fixed_matches_dense(int N, int nt) {
       p.d = xN;
     }
     MpcQpSolver<NX, NU> s;
-    MpcQpOptions opt;
+    MpcQpConfig opt;
     opt.presolve_check = false;
     opt.max_iterations = 200;
     load(p, s, opt);

@@ -53,7 +53,7 @@ TEST(RotorFaults, BadFaultsNameTheField) {
 TEST(RotorFaults, WeakRotorDeliversItsFractionAndTorquesTheBody) {
   auto p = qmod::borea();
   p.motor_time_constant_s = 0.0;  // forces follow commands at once
-  qs::SimulatorOptions o;
+  qs::SimulatorConfig o;
   o.gravity = false;
   o.ground_contact = false;
   qs::Simulator sim(p, o);

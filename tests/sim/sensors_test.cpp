@@ -87,7 +87,7 @@ TEST(SensorNames, RoundTrip) {
 
 TEST(SpecificForce, HoverFreeFallAndBodyForce) {
   const auto p = quadgnc::model::borea();
-  qs::SimulatorOptions o;
+  qs::SimulatorConfig o;
   o.ground_contact = false;
   qs::Simulator sim(p, o);
   quadgnc::model::RigidBodyState s = hover(5.0);

@@ -30,13 +30,13 @@ TEST(SimulatorProperty, RandomWrenchSchedulesStayFiniteWithUnitQuaternion) {
   double worst_q = 0.0;
   long long steps = 0;
   for (int c = 0; c < kCases; ++c) {
-    quadgnc::model::VehicleParams v;
+    quadgnc::model::VehicleConfig v;
     v.mass_kg = 0.5 + 3.0 * u01(rng);
     // Principal moments obeying every triangle inequality: |a - b| <= c <= a + b.
     const double a = 5e-3 + 4.5e-2 * u01(rng), b = 5e-3 + 4.5e-2 * u01(rng);
     const double c_moment = std::abs(a - b) + u01(rng) * (a + b - std::abs(a - b));
     v.inertia_kgm2 = Vector3d(a, b, std::max(c_moment, 1e-4)).asDiagonal();
-    qs::SimulatorOptions o;
+    qs::SimulatorConfig o;
     o.ground_contact = u01(rng) < 0.5;
     o.rate_hz = u01(rng) < 0.5 ? 1000.0 : 250.0;
     qs::Simulator sim(v, o);
@@ -66,7 +66,7 @@ TEST(SimulatorProperty, RandomWrenchSchedulesStayFiniteWithUnitQuaternion) {
     x0.w_body = uniform3(rng, -10.0, 10.0);
     sim.reset(x0);
 
-    qs::ReplayOptions ro;
+    qs::ReplayConfig ro;
     ro.extra_duration_s = 0.5;
     ro.output_period_s = sim.dt_s();  // observe every step
     bool finite = true;
@@ -92,7 +92,7 @@ TEST(SimulatorProperty, RandomRotorCommandsStayFiniteWithUnitQuaternion) {
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   double worst_q = 0.0;
   for (int c = 0; c < 20; ++c) {
-    quadgnc::model::VehicleParams v;
+    quadgnc::model::VehicleConfig v;
     // 0 (instantaneous) or from dt/2 (the stability limit the simulator
     // enforces) to 50 ms.
     v.motor_time_constant_s = u01(rng) < 0.3 ? 0.0 : 0.0005 + 0.0495 * u01(rng);
@@ -120,7 +120,7 @@ TEST(SimulatorProperty, RandomRotorCommandsStayFiniteWithUnitQuaternion) {
 TEST(SimulatorProperty, MotorsFasterThanHalfAStepAreRejected) {
   // Found by the property above: tau_m = 1e-4 s at 1 kHz made RK4 diverge to
   // NaN in three steps. Now a named InputError; tau_m = dt/2 is still stable.
-  quadgnc::model::VehicleParams v;
+  quadgnc::model::VehicleConfig v;
   v.motor_time_constant_s = 1e-4;
   try {
     qs::Simulator sim(v);

@@ -18,7 +18,7 @@ using Eigen::Vector3d;
 
 namespace {
 
-qmod::RotorVector constant_forces(const qmod::VehicleParams& p, double f) {
+qmod::RotorVector constant_forces(const qmod::VehicleConfig& p, double f) {
   qmod::RotorVector v(p.rotor_count);
   v.setConstant(f);
   return v;
@@ -31,7 +31,7 @@ struct SpinResult {
 // Torque-free asymmetric body (Borea inertia, w = (2, -1, 3) rad/s, a
 // tumbling motion): 10 s at 1 kHz with no gravity; largest relative drift.
 SpinResult torque_free_spin() {
-  qs::SimulatorOptions o;
+  qs::SimulatorConfig o;
   o.gravity = false;
   o.ground_contact = false;
   qs::Simulator sim(qmod::borea(), o);
@@ -123,7 +123,7 @@ TEST(Simulator, ConstantThrustClimbMatchesClosedForm) {
 
 TEST(Simulator, ConstantTorqueAboutPrincipalAxis) {
   const auto p = qmod::borea();
-  qs::SimulatorOptions o;
+  qs::SimulatorConfig o;
   o.gravity = false;
   qs::Simulator sim(p, o);
   sim.reset(quadgnc::model::RigidBodyState{});
@@ -138,7 +138,7 @@ TEST(Simulator, ConstantTorqueAboutPrincipalAxis) {
 
 TEST(Simulator, MotorLagStepResponse) {
   const auto p = qmod::borea();
-  qs::SimulatorOptions o;
+  qs::SimulatorConfig o;
   o.gravity = false;
   o.ground_contact = false;
   qs::Simulator sim(p, o);
@@ -165,7 +165,7 @@ TEST(Simulator, RotorTorquesFollowTheAllocation) {
   // A differential command rolls the vehicle: w_x grows with tau_x / I_xx.
   auto p = qmod::borea();
   p.motor_time_constant_s = 0.0;
-  qs::SimulatorOptions o;
+  qs::SimulatorConfig o;
   o.gravity = false;
   o.ground_contact = false;
   qs::Simulator sim(p, o);
@@ -212,7 +212,7 @@ TEST(Simulator, GroundContact) {
 
 TEST(Simulator, GustAndConstantDisturbance) {
   const auto p = qmod::borea();
-  qs::SimulatorOptions o;
+  qs::SimulatorConfig o;
   o.gravity = false;
   o.ground_contact = false;
   qs::Simulator sim(p, o);
@@ -235,7 +235,7 @@ TEST(Simulator, GustAndConstantDisturbance) {
   EXPECT_THROW(d.add_gust(qs::Gust{0.0, -1.0, {}, {}}), quadgnc::InputError);
   // Random gusts are reproducible.
   qs::Disturbances r1, r2;
-  qs::RandomGustOptions ro;
+  qs::RandomGustConfig ro;
   ro.seed = 42;
   r1.add_random_gusts(ro);
   r2.add_random_gusts(ro);

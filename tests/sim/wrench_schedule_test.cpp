@@ -51,7 +51,7 @@ TEST(WrenchSchedule, ErrorsNameLineAndColumn) {
 }
 
 TEST(WrenchSchedule, ReplayOutputsOnTheGrid) {
-  qs::SimulatorOptions o;
+  qs::SimulatorConfig o;
   o.gravity = false;
   qs::Simulator sim(quadgnc::model::borea(), o);
   const qs::WrenchSchedule s({{0.0, Eigen::Vector3d(1.49, 0, 0), Eigen::Vector3d::Zero()},

@@ -18,7 +18,7 @@
 namespace quadgnc::test_support {
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
-using quadgnc::opt::MpcQpOptions;
+using quadgnc::opt::MpcQpConfig;
 
 // Problem data in plain dynamic matrices (time-varying).
 struct Mpc {
@@ -39,7 +39,7 @@ void set_data(const Mpc& p, Solver& s) {
 }
 
 template <class Solver>
-void load(const Mpc& p, Solver& s, const MpcQpOptions& opt = {}) {
+void load(const Mpc& p, Solver& s, const MpcQpConfig& opt = {}) {
   s.setup({.horizon = p.N, .nx = p.nx, .nu = p.nu, .n_terminal = p.nt}, opt);
   set_data(p, s);
   for (int k = 0; k < p.N; ++k) s.set_input_bounds(k, p.ulb[k], p.uub[k]);

@@ -35,10 +35,10 @@
 
 namespace quadgnc::app {
 
-struct BenchOptions {
+struct BenchConfig {
   int cold_repeats = 200;             ///< cold solves of the initial problem (>= 1)
   std::vector<std::string> problems;  ///< empty = all standard problems
-  opt::MpcQpOptions solver;           ///< solver options of every solve
+  opt::MpcQpConfig solver;            ///< solver options of every solve
 };
 
 struct BenchResult {
@@ -46,11 +46,11 @@ struct BenchResult {
   int horizon = 0;
   int variables = 0;
   int constraints = 0;
-  std::string status;  ///< opt::ToString of the first solve
+  opt::SolveStatus status = opt::SolveStatus::kNotRun;  ///< of the first solve
   double objective = 0.0;
   int iterations = 0;
   int active_set_rows = 0;  ///< rows the first solve's active-set phase fixed (0: none / not used)
-  bool polished = false;    ///< the first solve ended in the crossover (MpcQpOptions::polish)
+  bool polished = false;    ///< the first solve ended in the crossover (MpcQpConfig::polish)
   /// The timed cold solves reused the equality-constrained factorisation of
   /// the first (opt::MpcQpSummary::reused_factorization): first_us paid it.
   bool reused_factorization = false;
@@ -68,6 +68,6 @@ struct BenchResult {
 };
 
 /// Runs the suite (single thread). Throws InputError for an unknown problem.
-[[nodiscard]] std::vector<BenchResult> run_bench_suite(const BenchOptions& options = {});
+[[nodiscard]] std::vector<BenchResult> run_bench_suite(const BenchConfig& options = {});
 
 }  // namespace quadgnc::app

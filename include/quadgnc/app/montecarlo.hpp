@@ -13,7 +13,7 @@
 // nothing.
 //
 // Dispersions (scenario table [montecarlo], every key optional; defaults in
-// MonteCarloSettings). `distribution` = "uniform": each quantity is uniform
+// MonteCarloConfig). `distribution` = "uniform": each quantity is uniform
 // in +-value; "gaussian": value is one standard deviation, truncated at 3
 // sigma (redrawn beyond), so that a dispersion can never flip a sign.
 //   mass_rel      true mass      m (1 + d),       d ~ D(mass_rel)
@@ -59,7 +59,7 @@ namespace quadgnc::app {
 
 enum class DispersionDistribution { kUniform, kGaussian };
 
-struct MonteCarloSettings {
+struct MonteCarloConfig {
   DispersionDistribution distribution = DispersionDistribution::kUniform;
   double mass_rel = 0.10;     ///< relative, [0, 1) uniform / [0, 1/3) gaussian
   double inertia_rel = 0.10;  ///< relative (one scale for the tensor), same limits
@@ -94,7 +94,7 @@ struct DispersionDraw {
   std::uint64_t sensor_seed = 1;  ///< the run's sensor noise realisation
 };
 
-struct CampaignOptions {
+struct CampaignConfig {
   int runs = 100;          ///< >= 1
   std::uint64_t seed = 1;  ///< campaign seed S
   int threads = 0;         ///< 0 = std::thread::hardware_concurrency()
@@ -121,8 +121,7 @@ struct CampaignResult {
 [[nodiscard]] std::uint64_t run_seed(std::uint64_t campaign_seed, int run) noexcept;
 
 /// Draws the dispersions of one run from std::mt19937_64(seed).
-[[nodiscard]] DispersionDraw draw_dispersion(const MonteCarloSettings& settings,
-                                             std::uint64_t seed);
+[[nodiscard]] DispersionDraw draw_dispersion(const MonteCarloConfig& settings, std::uint64_t seed);
 
 /// The nominal config with the draw applied (true vehicle, wind, initial state).
 [[nodiscard]] flight::FlightConfig apply_dispersion(const flight::FlightConfig& nominal,
@@ -131,12 +130,12 @@ struct CampaignResult {
 /// The flight run `draw` flies: apply_dispersion, and without
 /// settings.wall_clock_budgets the wall-clock budgets set to 0 (none).
 [[nodiscard]] flight::FlightConfig run_config(const flight::FlightConfig& nominal,
-                                              const MonteCarloSettings& settings,
+                                              const MonteCarloConfig& settings,
                                               const DispersionDraw& draw);
 
 /// The success criterion of the header comment.
 [[nodiscard]] bool run_succeeded(const flight::FlightSummary& summary,
-                                 const MonteCarloSettings& settings);
+                                 const MonteCarloConfig& settings);
 
 /// Called after each finished run (from worker threads, serialised).
 using CampaignProgressFn = std::function<void(int done, int total)>;
@@ -144,8 +143,8 @@ using CampaignProgressFn = std::function<void(int done, int total)>;
 /// Flies the campaign. Throws InputError("--runs"/"--threads", ...) for bad
 /// options and the settings' own errors.
 [[nodiscard]] CampaignResult run_campaign(const flight::FlightConfig& nominal,
-                                          const MonteCarloSettings& settings,
-                                          const CampaignOptions& options,
+                                          const MonteCarloConfig& settings,
+                                          const CampaignConfig& options,
                                           const CampaignProgressFn& progress = {});
 
 /// Column names of runs.csv (units in the names).
@@ -156,13 +155,13 @@ void write_runs_csv(const std::string& path, const CampaignResult& result);
 /// summary.json: criterion, success rate, p50/p90/p99/max of the run
 /// metrics, wall time, runs per second.
 [[nodiscard]] nlohmann::json campaign_summary_json(const flight::FlightConfig& nominal,
-                                                   const MonteCarloSettings& settings,
-                                                   const CampaignOptions& options,
+                                                   const MonteCarloConfig& settings,
+                                                   const CampaignConfig& options,
                                                    const CampaignResult& result);
 
 /// Creates out_dir and writes runs.csv, summary.json and report.html.
-void write_campaign_outputs(const flight::FlightConfig& nominal, const MonteCarloSettings& settings,
-                            const CampaignOptions& options, const CampaignResult& result,
+void write_campaign_outputs(const flight::FlightConfig& nominal, const MonteCarloConfig& settings,
+                            const CampaignConfig& options, const CampaignResult& result,
                             const std::string& out_dir, const std::string& field = "--out");
 
 }  // namespace quadgnc::app

@@ -25,8 +25,8 @@ namespace quadgnc::app {
 
 /// The [montecarlo] table of a scenario (defaults when absent; strict keys,
 /// errors name "montecarlo.<key>"). Keys and meaning: app/montecarlo.hpp.
-[[nodiscard]] MonteCarloSettings load_montecarlo_settings(const std::string& path);
-[[nodiscard]] MonteCarloSettings parse_montecarlo_settings(std::string_view toml_text,
-                                                           const std::string& source_name);
+[[nodiscard]] MonteCarloConfig load_montecarlo_config(const std::string& path);
+[[nodiscard]] MonteCarloConfig parse_montecarlo_config(std::string_view toml_text,
+                                                       const std::string& source_name);
 
 }  // namespace quadgnc::app

@@ -50,7 +50,7 @@ struct AttitudeGains {
   Eigen::Vector3d damping{0.9, 0.9, 1.0};
 };
 
-struct AttitudeControllerParams {
+struct AttitudeControllerConfig {
   Eigen::Matrix3d inertia_kgm2 = Eigen::Vector3d(17.2e-3, 18.5e-3, 26.75e-3).asDiagonal();
   AttitudeGains gains;
   /// Per-axis |tau| clamp (infinite = none; the allocation saturates rotors).
@@ -70,7 +70,7 @@ class AttitudeController {
  public:
   /// Throws InputError naming the field (inertia not symmetric positive
   /// definite, non-positive frequencies/damping, negative torque limits).
-  explicit AttitudeController(const AttitudeControllerParams& params = {});
+  explicit AttitudeController(const AttitudeControllerConfig& params = {});
 
   /// noexcept and allocation-free. Quaternions are normalised internally.
   AttitudeCommand update(const Eigen::Quaterniond& q_local_body_des,
@@ -80,10 +80,10 @@ class AttitudeController {
 
   [[nodiscard]] const Eigen::Matrix3d& kq() const noexcept { return kq_; }  ///< N m
   [[nodiscard]] const Eigen::Matrix3d& kw() const noexcept { return kw_; }  ///< N m s
-  [[nodiscard]] const AttitudeControllerParams& params() const noexcept { return params_; }
+  [[nodiscard]] const AttitudeControllerConfig& params() const noexcept { return params_; }
 
  private:
-  AttitudeControllerParams params_;
+  AttitudeControllerConfig params_;
   Eigen::Matrix3d kq_;
   Eigen::Matrix3d kw_;
 };

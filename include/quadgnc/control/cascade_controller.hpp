@@ -19,7 +19,7 @@
 // With emc.enabled = false the same loop runs with D_hat = 0 (PD + FF).
 // The estimators start from the first measured state (or after reset()).
 //
-//   CascadeController ctl(CascadeParams{...});
+//   CascadeController ctl(CascadeConfig{...});
 //   ControlOutput u = ctl.update(ref, {p, v, q, w}, 1e-3);
 //   // u.thrust_N, u.torque_body_Nm -> allocation
 #include "quadgnc/control/attitude_controller.hpp"
@@ -31,10 +31,10 @@
 
 namespace quadgnc::control {
 
-struct CascadeParams {
-  PositionControllerParams position;
-  AttitudeControllerParams attitude;
-  EmcParams emc;
+struct CascadeConfig {
+  PositionControllerConfig position;
+  AttitudeControllerConfig attitude;
+  EmcConfig emc;
 };
 
 struct ControlOutput {
@@ -53,10 +53,10 @@ struct ControlOutput {
 class CascadeController {
  public:
   /// Both loop parameter sets are taken as given (fill both from
-  /// VehicleParams: they hold the NOMINAL mass and inertia the embedded
+  /// VehicleConfig: they hold the NOMINAL mass and inertia the embedded
   /// models use too). Throws InputError as the two loops' and the EMC
   /// estimator's constructors do.
-  explicit CascadeController(const CascadeParams& params = {});
+  explicit CascadeController(const CascadeConfig& params = {});
   /// noexcept, allocation-free. The estimators step once per call at
   /// params.emc.sample_time_s (call at that rate).
   /// x: the measured (true or navigation-estimated) state.

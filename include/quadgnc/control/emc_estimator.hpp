@@ -78,7 +78,7 @@
 
 namespace quadgnc::control {
 
-struct EmcParams {
+struct EmcConfig {
   bool enabled = true;                       ///< false: plain PD + FF cascade
   double translation_bandwidth_radps = 3.0;  ///< w of the x, y, z estimators
   double yaw_bandwidth_radps = 2.0;          ///< w of the spin estimator
@@ -97,7 +97,7 @@ class EmcEstimator {
   EmcEstimator() = default;
   /// Throws InputError naming "emc.translation_bandwidth_radps",
   /// "emc.yaw_bandwidth_radps" or "emc.sample_time_s".
-  EmcEstimator(const EmcParams& params, double gravity_mps2);
+  EmcEstimator(const EmcConfig& params, double gravity_mps2);
 
   void reset(const Eigen::Vector3d& p_local, const Eigen::Vector3d& v_local, double yaw_rad,
              double yaw_rate_radps) noexcept;

@@ -48,10 +48,10 @@
 // FEED-FORWARD TORQUE (Euler, eq. 5.14): tau = I w_dot + w x I w (body).
 //
 // Usage:
-//   FlatnessParams fp{.mass_kg = 1.49};
+//   FlatnessConfig fp{.mass_kg = 1.49};
 //   model::ReferenceSample r{.a_local = a, .jerk_local = j, .snap_local = s, .yaw_rad = psi};
 //   FlatState st;
-//   if (flat_state(fp, r, st) == FlatnessStatus::Ok) { st.thrust_N; st.q_local_body; st.w_body; }
+//   if (flat_state(fp, r, st) == FlatnessStatus::kOk) { st.thrust_N; st.q_local_body; st.w_body; }
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
@@ -60,18 +60,18 @@
 namespace quadgnc::control {
 
 /// Vehicle data the flatness map needs (the flight layer fills it from
-/// VehicleParams).
-struct FlatnessParams {
+/// VehicleConfig).
+struct FlatnessConfig {
   double mass_kg = 1.49;
   double gravity_mps2 = 9.81;
   Eigen::Matrix3d inertia_kgm2 = Eigen::Vector3d(17.2e-3, 18.5e-3, 26.75e-3).asDiagonal();
 };
 
 enum class FlatnessStatus {
-  Ok,
-  ThrustNotUpward,  ///< a_z + g <= 0: the thrust cannot point there
-  YawSingular,      ///< thrust (nearly) horizontal along the yaw normal
-  InvalidInput,     ///< NaN / infinite input
+  kOk,
+  kThrustNotUpward,  ///< a_z + g <= 0: the thrust cannot point there
+  kYawSingular,      ///< thrust (nearly) horizontal along the yaw normal
+  kInvalidInput,     ///< NaN / infinite input
 };
 
 [[nodiscard]] const char* to_string(FlatnessStatus s) noexcept;
@@ -90,28 +90,28 @@ struct FlatState {
 };
 
 /// Attitude and thrust only (acceleration and yaw). noexcept, no allocation.
-[[nodiscard]] FlatnessStatus attitude_from_acceleration(const FlatnessParams& p,
+[[nodiscard]] FlatnessStatus attitude_from_acceleration(const FlatnessConfig& p,
                                                         const Eigen::Vector3d& acceleration_mps2,
                                                         double yaw_rad, FlatState& out) noexcept;
 
 /// Full map: thrust, attitude, rates, angular accelerations, torque.
 /// noexcept, no allocation; on a non-Ok status `out` is left unspecified.
-[[nodiscard]] FlatnessStatus flat_state(const FlatnessParams& p, const model::ReferenceSample& ref,
+[[nodiscard]] FlatnessStatus flat_state(const FlatnessConfig& p, const model::ReferenceSample& ref,
                                         FlatState& out) noexcept;
 
 /// Throwing convenience: InputError naming "acceleration_mps2" (a_z + g <= 0),
 /// "yaw_rad" (singular) or the non-finite field.
-[[nodiscard]] FlatState flat_state_or_throw(const FlatnessParams& p,
+[[nodiscard]] FlatState flat_state_or_throw(const FlatnessConfig& p,
                                             const model::ReferenceSample& ref);
 
 /// Inverse map: the centre-of-mass acceleration produced by `thrust_N` along
 /// the body z axis: a = R [0, 0, f]/m - g e_z.
-[[nodiscard]] Eigen::Vector3d acceleration_from_attitude(const FlatnessParams& p,
+[[nodiscard]] Eigen::Vector3d acceleration_from_attitude(const FlatnessConfig& p,
                                                          const Eigen::Quaterniond& q_local_body,
                                                          double thrust_N) noexcept;
 
 /// Thesis eq. 5.12: a = [s_phi c_theta, s_theta, c_phi c_theta] f/m - g e_z.
-[[nodiscard]] Eigen::Vector3d acceleration_from_thesis_angles(const FlatnessParams& p,
+[[nodiscard]] Eigen::Vector3d acceleration_from_thesis_angles(const FlatnessConfig& p,
                                                               double roll_rad, double pitch_rad,
                                                               double thrust_N) noexcept;
 

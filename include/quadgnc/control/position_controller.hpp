@@ -40,7 +40,7 @@
 // not differentiated).
 //
 // Usage (1 kHz):
-//   PositionControllerParams pp;  pp.vehicle.mass_kg = vp.mass_kg;  ...
+//   PositionControllerConfig pp;  pp.vehicle.mass_kg = vp.mass_kg;  ...
 //   PositionController pos(pp);
 //   PositionCommand c = pos.update(ref, p_local, v_local, q_local_body, 1e-3);
 //   // c.q_local_body_des, c.w_body_des, c.w_dot_body_des -> AttitudeController
@@ -63,8 +63,8 @@ struct PositionGains {
   [[nodiscard]] static PositionGains from_natural_frequency(double wn_radps, double zeta = 1.0);
 };
 
-struct PositionControllerParams {
-  FlatnessParams vehicle;  ///< mass, gravity, inertia (fill from VehicleParams)
+struct PositionControllerConfig {
+  FlatnessConfig vehicle;  ///< mass, gravity, inertia (fill from VehicleConfig)
   PositionGains gains;
   double tilt_max_rad = 35.0 * std::numbers::pi / 180.0;
   double thrust_min_N = 2.0;   ///< Borea: 4 x 0.1 N rotor minimum, with margin
@@ -83,14 +83,14 @@ struct PositionCommand {
   double tilt_des_rad = 0.0;
   bool tilt_limited = false;
   bool thrust_limited = false;
-  FlatnessStatus status = FlatnessStatus::Ok;
+  FlatnessStatus status = FlatnessStatus::kOk;
 };
 
 class PositionController {
  public:
   /// Throws InputError naming the field for non-positive mass, gains < 0,
   /// tilt_max outside (0, 90 deg), thrust_min <= 0 or >= thrust_max.
-  explicit PositionController(const PositionControllerParams& params = {});
+  explicit PositionController(const PositionControllerConfig& params = {});
 
   /// One step. q_local_body: current (estimated) attitude, used for the
   /// thrust projection. dt_s > 0 advances the integral (0 leaves it alone).
@@ -104,10 +104,10 @@ class PositionController {
 
   void reset() noexcept { integral_.setZero(); }
   [[nodiscard]] const Eigen::Vector3d& integral() const noexcept { return integral_; }
-  [[nodiscard]] const PositionControllerParams& params() const noexcept { return params_; }
+  [[nodiscard]] const PositionControllerConfig& params() const noexcept { return params_; }
 
  private:
-  PositionControllerParams params_;
+  PositionControllerConfig params_;
   Eigen::Vector3d integral_ = Eigen::Vector3d::Zero();  ///< int (p_ref - p) dt, m s
 };
 

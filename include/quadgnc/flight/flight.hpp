@@ -30,7 +30,7 @@
 #include "quadgnc/guidance/guidance.hpp"
 #include "quadgnc/guidance/mpc_guidance.hpp"
 #include "quadgnc/guidance/polynomial_guidance.hpp"
-#include "quadgnc/model/vehicle_params.hpp"
+#include "quadgnc/model/vehicle_config.hpp"
 
 namespace quadgnc::flight {
 

@@ -11,7 +11,7 @@
 #include "quadgnc/control/cascade_controller.hpp"
 #include "quadgnc/guidance/bounds.hpp"
 #include "quadgnc/guidance/polynomial.hpp"
-#include "quadgnc/model/vehicle_params.hpp"
+#include "quadgnc/model/vehicle_config.hpp"
 #include "quadgnc/nav/navigator.hpp"
 #include "quadgnc/sim/disturbance.hpp"
 #include "quadgnc/sim/rotor_faults.hpp"
@@ -22,19 +22,19 @@ namespace quadgnc::flight {
 enum class GuidanceMethod { kPolynomial, kTbvp, kTracking };
 [[nodiscard]] const char* to_string(GuidanceMethod m) noexcept;
 
-struct SimulationSettings {
+struct SimulationConfig {
   double duration_s = 15.0;    ///< simulated time
   double sample_time_s = 0.1;  ///< guidance sample Ts (one log row each)
   double physics_rate_hz = 1000.0;
 };
 
-struct InitialSettings {
+struct InitialConfig {
   Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
   Eigen::Vector3d velocity_mps = Eigen::Vector3d::Zero();
   double yaw_rad = 0.0;
 };
 
-struct TargetSettings {
+struct TargetConfig {
   bool given = false;
   Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
   double departure_time_s = 0.0;         ///< hover at the start until then
@@ -44,7 +44,7 @@ struct TargetSettings {
 
 /// Settings of the constrained guidance (TBVP and tracking). Unset optionals
 /// take the preset's value (docs/guidance-formulation.md, "Presets").
-struct MpcSettings {
+struct MpcConfig {
   std::string preset;                  ///< "" = the method's thesis preset
   std::optional<int> horizon;          ///< N (TBVP default: departure->arrival)
   std::optional<int> control_horizon;  ///< P (da = 0 for k >= P)
@@ -60,18 +60,18 @@ struct MpcSettings {
   int solver_max_iterations = 60;
   bool warm_start = true;  ///< warm start each solve from the previous plan, shifted
   /// A cold solve first tries the equality-constrained optimum
-  /// (opt::MpcQpOptions::unconstrained_check).
+  /// (opt::MpcQpConfig::unconstrained_check).
   bool solver_unconstrained_check = true;
   /// Largest active set that the check's active-set phase builds before it
   /// hands over to the interior-point iteration; 0 = off
-  /// (opt::MpcQpOptions::active_set_limit).
+  /// (opt::MpcQpConfig::active_set_limit).
   int solver_active_set_limit = 48;
   /// Crossover at the end of the interior-point iteration: the active rows
-  /// fixed and the equality-constrained QP solved (opt::MpcQpOptions::polish).
+  /// fixed and the equality-constrained QP solved (opt::MpcQpConfig::polish).
   bool solver_polish = true;
 };
 
-struct ReferenceSettings {
+struct ReferenceConfig {
   std::string type = "step";  ///< "step" | "waypoints" | "figure8" | "csv"
   double step_time_s = 0.0;
   std::optional<Eigen::Vector3d> step_position_m;  ///< default: the target
@@ -83,12 +83,12 @@ struct ReferenceSettings {
   std::string csv_file;
 };
 
-struct GuidanceSettings {
+struct GuidanceConfig {
   GuidanceMethod method = GuidanceMethod::kPolynomial;
   guidance::GuidanceBounds bounds;
-  guidance::PolynomialOptions polynomial;
-  MpcSettings mpc;
-  ReferenceSettings reference;
+  guidance::PolynomialConfig polynomial;
+  MpcConfig mpc;
+  ReferenceConfig reference;
 };
 
 /// Unmodelled vehicle errors (scenario keys
@@ -105,13 +105,13 @@ enum class NavigationMode { kTruth, kEstimated };
 [[nodiscard]] const char* to_string(NavigationMode m) noexcept;
 
 /// What the guidance and the controller see (scenario [navigation]).
-struct NavigationSettings {
+struct NavigationConfig {
   /// Unset: estimated when sensors are configured, else truth.
   std::optional<NavigationMode> mode;
   /// EKF process noise, gates, re-acquisition caps. Its measurement noise
   /// (GPS, sonar, gravity, field, IMU rate) is taken from the sensors unless
   /// one of the overrides below is set.
-  nav::NavigatorParams params;
+  nav::NavigatorConfig params;
   std::optional<double> gps_position_std_m, gps_velocity_std_mps, gps_altitude_std_m, sonar_std_m;
   /// Pre-flight stationary alignment: the sensors and the navigator run for
   /// this long before t = 0 with the vehicle held at its initial state
@@ -122,21 +122,21 @@ struct NavigationSettings {
 
 struct FlightConfig {
   std::string name = "unnamed";
-  model::VehicleParams vehicle;
-  SimulationSettings simulation;
-  InitialSettings initial;
-  TargetSettings target;
-  GuidanceSettings guidance;
+  model::VehicleConfig vehicle;
+  SimulationConfig simulation;
+  InitialConfig initial;
+  TargetConfig target;
+  GuidanceConfig guidance;
   sim::Disturbances disturbances;
   ModelErrors model_errors;
   /// Controller gains, envelope and EMC. mass, inertia and gravity inside
   /// are overwritten from `vehicle` and emc.sample_time_s from the physics
   /// rate when the flight is built.
-  control::CascadeParams control;
+  control::CascadeConfig control;
   /// Sensors ([sensors], with the [faults] schedule inside); none: the loop
   /// flies on the true state.
   std::optional<sim::SensorSuiteConfig> sensors;
-  NavigationSettings navigation;
+  NavigationConfig navigation;
   /// Scheduled partial thrust loss ([[faults.rotor]]); the controller and
   /// the allocation are not told.
   sim::RotorFaults rotor_faults;
@@ -145,7 +145,7 @@ struct FlightConfig {
   [[nodiscard]] bool flies_on_estimate() const;
   /// The navigator's parameters: navigation.params with the measurement
   /// noise of the sensors (requires sensors).
-  [[nodiscard]] nav::NavigatorParams navigator_params() const;
+  [[nodiscard]] nav::NavigatorConfig navigator_config() const;
 
   /// Cross-field checks (InputError naming the field): positive durations and
   /// rates, sample time a whole number of physics steps, target above ground
@@ -158,7 +158,7 @@ struct FlightConfig {
   void validate() const;
 
   /// The simulated vehicle: `vehicle` with model_errors applied.
-  [[nodiscard]] model::VehicleParams true_vehicle() const;
+  [[nodiscard]] model::VehicleConfig true_vehicle() const;
 };
 
 }  // namespace quadgnc::flight

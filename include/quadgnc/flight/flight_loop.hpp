@@ -95,7 +95,7 @@ class FlightLoop {
   std::unique_ptr<guidance::Guidance> guidance_;
   sim::Simulator sim_;
   control::CascadeController controller_;
-  control::FlatnessParams flatness_;
+  control::FlatnessConfig flatness_;
   std::optional<sim::SensorSuite> sensors_;
   std::optional<nav::Navigator> navigator_;
   bool on_estimate_ = false;

@@ -14,6 +14,7 @@
 
 #include "quadgnc/model/reference_sample.hpp"
 #include "quadgnc/model/rigid_body_state.hpp"
+#include "quadgnc/opt/mpc_qp.hpp"
 
 namespace quadgnc::guidance {
 
@@ -46,13 +47,14 @@ struct GuidanceStep {
   GuidanceStatus status = GuidanceStatus::kHolding;
   /// The acceleration commanded for this sample (a_0 of the plan).
   Eigen::Vector3d a_cmd_local = Eigen::Vector3d::Zero();
-  int horizon = 0;                      ///< stages of the problem solved (0: none)
-  int iterations = 0;                   ///< solver iterations (0: no solve)
-  double solve_time_us = 0.0;           ///< wall time of this update's solve(s)
-  bool solved = false;                  ///< an optimisation problem was solved this sample
-  bool infeasible = false;              ///< a solve this sample reported infeasibility
-  bool retried = false;                 ///< solved only after a regularised retry
-  std::string_view solver_status = "";  ///< the solver's own status word
+  int horizon = 0;             ///< stages of the problem solved (0: none)
+  int iterations = 0;          ///< solver iterations (0: no solve)
+  double solve_time_us = 0.0;  ///< wall time of this update's solve(s)
+  bool solved = false;         ///< an optimisation problem was solved this sample
+  bool infeasible = false;     ///< a solve this sample reported infeasibility
+  bool retried = false;        ///< solved only after a regularised retry
+  /// The solver's status of this sample's last solve (kNotRun: no solve).
+  opt::SolveStatus solver_status = opt::SolveStatus::kNotRun;
   /// kFallback only: why no plan was flown ("infeasible", a solver status
   /// word such as "iteration_limit" or "time_limit", or "no_stage_left")
   /// and what is flown instead ("shifted_plan" or "brake_to_hover").

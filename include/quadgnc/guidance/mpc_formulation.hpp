@@ -132,7 +132,7 @@ class MpcGuidanceSolver {
 
   /// Sizes the solver for f.horizon stages and f's structure (separable or
   /// not, terminal or not). Allocates. Throws InputError for invalid f.
-  void setup(const MpcFormulation& f, const opt::MpcQpOptions& options = {});
+  void setup(const MpcFormulation& f, const opt::MpcQpConfig& options = {});
   /// Loads f (horizon <= setup horizon, same structure as at setup) and
   /// solves it; warm: start from the previous solution shifted by one stage.
   /// Allocates nothing. The status of a separable problem is the worst axis'.

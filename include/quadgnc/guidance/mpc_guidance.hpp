@@ -48,7 +48,7 @@ struct MpcGuidanceConfig {
   /// Ts, bounds, cost weights, pairs, control horizon, soft bounds; horizon
   /// is the tracking N (TBVP: ignored, the arrival time decides).
   MpcFormulation formulation;
-  opt::MpcQpOptions solver;
+  opt::MpcQpConfig solver;
   // TBVP
   Eigen::Vector3d target_m = Eigen::Vector3d::Zero();
   double departure_time_s = 0.0;

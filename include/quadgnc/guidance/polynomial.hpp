@@ -108,7 +108,7 @@ struct AxisSolution {
 [[nodiscard]] Vector5d evaluate_axis(const AxisInitial& x0, const AxisFinal& xf,
                                      const AxisSolution& sol, double t_s) noexcept;
 
-struct PolynomialOptions {
+struct PolynomialConfig {
   double t_min_s = 1.0;
   double t_max_s = 10.0;
   bool per_axis_time = false;  ///< false: one common t_f minimising sum of J_E
@@ -128,7 +128,7 @@ struct PolynomialProblem {
 };
 
 /// Where the time search found its minimum.
-enum class TimeSearchResult { Interior, AtMin, AtMax };
+enum class TimeSearchResult { kInterior, kAtMin, kAtMax };
 
 /// The solved three-axis plan. Sampling allocates nothing.
 class PolynomialPlan {
@@ -163,7 +163,7 @@ class PolynomialPlan {
 /// (options.t_min_s, options.t_max_s, options.grid_points, problem.*) for
 /// non-positive or inverted time bounds and non-finite values.
 [[nodiscard]] PolynomialPlan plan_polynomial(const PolynomialProblem& problem,
-                                             const PolynomialOptions& options = {});
+                                             const PolynomialConfig& options = {});
 
 /// Bounds a polynomial plan cannot guarantee. Infinite = not checked.
 struct PolynomialBounds {

@@ -15,7 +15,7 @@ struct PolynomialGuidanceConfig {
   double departure_time_s = 0.0;
   /// If set, t_f = arrival - departure (the search interval collapses to it).
   std::optional<double> arrival_time_s;
-  PolynomialOptions options;
+  PolynomialConfig options;
   double yaw_rad = 0.0;
 };
 

@@ -46,7 +46,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "quadgnc/model/vehicle_params.hpp"
+#include "quadgnc/model/vehicle_config.hpp"
 
 namespace quadgnc::model {
 
@@ -67,7 +67,7 @@ struct AllocationReport {
 class Allocator {
  public:
   /// Validates the parameters (throws InputError) and precomputes B_zm, G^-1.
-  explicit Allocator(const VehicleParams& params);
+  explicit Allocator(const VehicleConfig& params);
 
   [[nodiscard]] int rotor_count() const noexcept { return n_; }
   [[nodiscard]] const AllocationMatrix& B_zm() const noexcept { return B_; }

@@ -69,7 +69,7 @@ inline constexpr int kErrorStates = 15;
 using Vector15d = Eigen::Matrix<double, kErrorStates, 1>;
 using Matrix15d = Eigen::Matrix<double, kErrorStates, kErrorStates>;
 
-struct InsEkfParams {
+struct InsEkfConfig {
   double gravity_mps2 = 9.81;
   // Process noise densities (MPU-6000 class sensors, inflated x3-x10 for
   // vibration, quantisation and the unmodelled).
@@ -126,7 +126,7 @@ class InsEkf {
  public:
   static constexpr int kHistory = 512;
 
-  explicit InsEkf(const InsEkfParams& params = {});
+  explicit InsEkf(const InsEkfConfig& params = {});
   void reset(double t_s, const Eigen::Vector3d& p_local, const Eigen::Vector3d& v_local,
              const Eigen::Quaterniond& q_local_body);
 
@@ -181,7 +181,7 @@ class InsEkf {
   double gps_inflation(const Eigen::Matrix<double, M, kErrorStates>& H, double r,
                        double k_max) const noexcept;
 
-  InsEkfParams prm_;
+  InsEkfConfig prm_;
   Eigen::Vector3d field_dir_;
   Eigen::Vector3d p_ = Eigen::Vector3d::Zero(), v_ = Eigen::Vector3d::Zero();
   Eigen::Quaterniond q_ = Eigen::Quaterniond::Identity();

@@ -3,7 +3,7 @@
 // INS/GPS error-state EKF (nav/ins_ekf.hpp) and hands it each sensor sample
 // as it is delivered:
 //
-//   Navigator nav(NavigatorParams{});
+//   Navigator nav(NavigatorConfig{});
 //   nav.reset(t0, p0, v0, align_static(accel, mag, field));   // on the pad
 //   every IMU sample:       nav.imu(t, gyro_body, accel_body);
 //   a magnetometer sample:  nav.magnetometer(m_body);
@@ -22,8 +22,8 @@
 
 namespace quadgnc::nav {
 
-struct NavigatorParams {
-  InsEkfParams ekf;
+struct NavigatorConfig {
+  InsEkfConfig ekf;
   /// IMU period assumed for the first sample after reset (s).
   double imu_rate_hz = 1000.0;
   void validate() const;
@@ -56,7 +56,7 @@ struct GpsFix {
 
 class Navigator {
  public:
-  explicit Navigator(const NavigatorParams& params = {});
+  explicit Navigator(const NavigatorConfig& params = {});
   void reset(double t_s, const Eigen::Vector3d& p_local, const Eigen::Vector3d& v_local,
              const Eigen::Quaterniond& q_local_body);
 
@@ -78,7 +78,7 @@ class Navigator {
     return t_s - t_imu_ + ekf_.time_s();
   }
 
-  NavigatorParams p_;
+  NavigatorConfig p_;
   InsEkf ekf_;
   NavState state_;
   double t_imu_ = 0.0;

@@ -52,7 +52,7 @@
 // Box rows are kept as a compact list of the finite bound sides (built per
 // solve), so a bound at +-infinity costs nothing per iteration, and neither
 // does a state bound side that the reachable box from x0 clears (presolve,
-// MpcQpOptions::drop_redundant_rows). Such a row cannot change the solution,
+// MpcQpConfig::drop_redundant_rows). Such a row cannot change the solution,
 // yet its complementarity product must be driven to ~1e-12 like any other,
 // at most 200x per iteration (the fraction to the boundary): left in, the
 // idle rows set the iteration count of every warm start. Products with
@@ -63,7 +63,7 @@
 // meets every bound it is the optimum, with all bound multipliers 0, and the
 // solve ends there (iterations 0, Summary::unconstrained_optimum):
 // tbvp-tilt-N150, a smooth move inside its envelope, 11 iterations -> 0 and
-// 875 -> 92 us. MpcQpOptions::unconstrained_check turns it off.
+// 875 -> 92 us. MpcQpConfig::unconstrained_check turns it off.
 //
 // Active-set phase: when that optimum violates a few hard rows, a dual
 // active-set method (Goldfarb-Idnani) continues from it with the same
@@ -79,7 +79,7 @@
 // (12 active rate rows at the two ends of the move): 15 interior-point
 // iterations -> 12 solves and one factorisation. The phase hands over to
 // the iteration (which starts cold, as below) when the active set would
-// exceed MpcQpOptions::active_set_limit, when the first point violates more
+// exceed MpcQpConfig::active_set_limit, when the first point violates more
 // than half that many rows (tracking-thesis-N150 rides its rate bounds on
 // 144 rows: a solve per row would cost more than the iteration), when an
 // entering row depends on the active ones with no multiplier to limit it
@@ -90,7 +90,7 @@
 // (multiplier above ten times the slack, slack at least halved by the last
 // step: Tapia's indicator) are fixed on
 // their bounds and that equality-constrained QP is solved with one
-// factorisation (augmented Lagrangian, MpcQpOptions::polish). The point
+// factorisation (augmented Lagrangian, MpcQpConfig::polish). The point
 // ends the solve when the convergence test accepts it (Summary::polished):
 // the last iterations, which only shrink the complementarity products of an
 // active set already found, are skipped, and the active rows sit exactly on
@@ -105,7 +105,7 @@
 // outside its bounds (a waypoint hundreds of metres away violates the rate
 // bounds by tens to hundreds of box widths, beyond projection_floor), the
 // floors scale with it
-// (MpcQpOptions::scaled_start): every slack is at least 1.5 times the
+// (MpcQpConfig::scaled_start): every slack is at least 1.5 times the
 // largest violation (Mehrotra 1992, sec. 7), every multiplier at least 1.5
 // times the most negative multiplier times (1 + the violation in box
 // widths). tests/guidance/cold_start_sweep_test.cpp sweeps the range it
@@ -152,7 +152,7 @@ enum class SolveStatus {
 [[nodiscard]] const char* ToString(SolveStatus status) noexcept;
 
 /// Solver options; every field has a default. validate() names a bad field.
-struct MpcQpOptions {
+struct MpcQpConfig {
   int max_iterations = 50;     ///< IPM iteration limit (>= 1).
   double time_limit_us = 0.0;  ///< wall-clock budget per solve; 0 = none.
   double tol_primal = 1e-9;    ///< inf-norm of dynamics, bound and terminal residuals.
@@ -269,35 +269,35 @@ struct MpcQpSummary {
   /// step, one factorisation, is not counted): a warm start whose projection
   /// lands on the solution reports 0.
   int iterations = 0;
-  double primal_residual = -1.0;  ///< inf-norm, absolute (see MpcQpOptions::tol_primal).
+  double primal_residual = -1.0;  ///< inf-norm, absolute (see MpcQpConfig::tol_primal).
   double dual_residual = -1.0;    ///< inf-norm, scaled.
   double gap = -1.0;              ///< sum of complementarity products.
   double objective = 0.0;  ///< objective of the header's convention (with 1/2), plus its constant.
   double solve_time_us = 0.0;
   bool warm_started = false;
   bool warm_restarted = false;  ///< the warm start was blocked and restarted cold.
-  int dropped_rows = 0;         ///< state bound rows left out (MpcQpOptions::drop_redundant_rows).
-  /// The equality-constrained optimum met every bound (MpcQpOptions::
+  int dropped_rows = 0;         ///< state bound rows left out (MpcQpConfig::drop_redundant_rows).
+  /// The equality-constrained optimum met every bound (MpcQpConfig::
   /// unconstrained_check): solved by one Newton step, no bound active.
   bool unconstrained_optimum = false;
-  /// Rows that the active-set phase of the cold check (MpcQpOptions::
+  /// Rows that the active-set phase of the cold check (MpcQpConfig::
   /// active_set_limit) fixed at their bounds when it solved the problem (then
   /// iterations 0); 0 otherwise.
   int active_set_rows = 0;
   /// Steps of that phase (rows added plus rows dropped), whether it solved
   /// the problem or handed over to the interior-point iteration.
   int active_set_steps = 0;
-  /// The interior-point iteration ended in the crossover (MpcQpOptions::
+  /// The interior-point iteration ended in the crossover (MpcQpConfig::
   /// polish): the returned point solves the QP with the reported active rows
   /// on their bounds.
   bool polished = false;
   /// Crossover attempts of this solve (accepted or not).
   int polish_tries = 0;
-  /// A warm start was asked for, but the backoff (MpcQpOptions::
+  /// A warm start was asked for, but the backoff (MpcQpConfig::
   /// warm_backoff_limit) started cold.
   bool warm_skipped = false;
   /// Stage s from which the last Newton step carried the terminal rows (the
-  /// tail s..N, MpcQpOptions::fold_terminal); 0 = the whole horizon.
+  /// tail s..N, MpcQpConfig::fold_terminal); 0 = the whole horizon.
   int terminal_fold_stage = 0;
   /// The cold check reused the equality-constrained factorisation of an
   /// earlier solve: it depends on A_k, B_k, Q_k, R_k, S_k, C, the horizon
@@ -342,10 +342,10 @@ class MpcQpSolver {
   /// Sizes every buffer (allocates). Data are reset to: A = I, B = 0, c = 0,
   /// zero cost, infinite bounds, hard rows, C = 0, d = 0, x0 = 0.
   /// Throws InputError for inconsistent sizes or invalid options.
-  void setup(const MpcQpDims& dims, const MpcQpOptions& options = {});
+  void setup(const MpcQpDims& dims, const MpcQpConfig& options = {});
 
   // ---- data updates (no allocation; InputError names the field) ----------
-  void set_options(const MpcQpOptions& options);
+  void set_options(const MpcQpConfig& options);
   void set_horizon(int n_active);  ///< 1 <= n_active <= dims().horizon.
   void set_initial_state(const StateVec& x0);
   void set_dynamics(int k, const MatXX& A, const MatXU& B, const StateVec& c);
@@ -506,7 +506,7 @@ class MpcQpSolver {
     const int i = h.B.idx[h.j];
     return h.is_x ? x_(i) + dx_(i) : u_(i) + du_(i);
   }
-  // Crossover (MpcQpOptions::polish): the iterate is kept, then replaced by
+  // Crossover (MpcQpConfig::polish): the iterate is kept, then replaced by
   // the solution of the QP with the crossover_row()s on their bounds, with
   // its residuals computed (the caller's convergence test decides). alpha:
   // the length of the step just taken. False (iterate restored) when it
@@ -586,7 +586,7 @@ class MpcQpSolver {
   int complementarity_count() const;
 
   MpcQpDims dims_;
-  MpcQpOptions options_;
+  MpcQpConfig options_;
   MpcQpSummary summary_;
   int nx_ = 0, nu_ = 0, nt_ = 0, n_ = 0;
   bool has_solution_ = false;

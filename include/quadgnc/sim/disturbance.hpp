@@ -26,7 +26,7 @@ struct Gust {
   [[nodiscard]] double shape(double t_s) const;
 };
 
-struct RandomGustOptions {
+struct RandomGustConfig {
   std::uint64_t seed = 1;
   int count = 4;
   double start_min_s = 0.0, start_max_s = 10.0;
@@ -46,7 +46,7 @@ class Disturbances {
   /// gust is malformed or the table is full.
   void add_gust(const Gust& gust);
   /// Adds options.count gusts drawn from a std::mt19937_64(seed).
-  void add_random_gusts(const RandomGustOptions& options);
+  void add_random_gusts(const RandomGustConfig& options);
   void clear_gusts() noexcept { count_ = 0; }
   [[nodiscard]] int gust_count() const noexcept { return count_; }
   [[nodiscard]] const Gust& gust(int i) const { return gusts_.at(static_cast<std::size_t>(i)); }

@@ -15,7 +15,7 @@
 namespace quadgnc::sim {
 
 struct RotorFault {
-  int rotor = 0;  ///< 0-based rotor index (model/vehicle_params.hpp layout)
+  int rotor = 0;  ///< 0-based rotor index (model/vehicle_config.hpp layout)
   double start_s = 0.0;
   double duration_s = std::numeric_limits<double>::infinity();  ///< > 0; inf = for good
   double efficiency = 1.0;                                      ///< in [0, 1]

@@ -4,7 +4,7 @@
 // State: p_local (m), v_local (m/s), q_local_body (unit, w x y z), w_body
 // (rad/s) and the actual rotor forces f_rotor_N (motor states).
 // Equations (local frame x north, y west, z up; body frame as in
-// model/vehicle_params.hpp):
+// model/vehicle_config.hpp):
 //   m dv_local/dt = R_local_body [0, 0, sum f_i] - m g e_z + F_dist_local(t) + F_ground
 //   dp_local/dt   = v_local
 //   I dw_body/dt  = tau_body + tau_dist_body(t) - w_body x I w_body       (5.14)
@@ -46,13 +46,13 @@
 
 #include "quadgnc/model/allocation.hpp"
 #include "quadgnc/model/rigid_body_state.hpp"
-#include "quadgnc/model/vehicle_params.hpp"
+#include "quadgnc/model/vehicle_config.hpp"
 #include "quadgnc/sim/disturbance.hpp"
 #include "quadgnc/sim/rotor_faults.hpp"
 
 namespace quadgnc::sim {
 
-struct SimulatorOptions {
+struct SimulatorConfig {
   double rate_hz = 1000.0;  ///< integration rate; dt = 1 / rate_hz
   bool gravity = true;
   bool ground_contact = true;
@@ -66,7 +66,7 @@ class Simulator {
   /// Validates params and options (throws InputError; also for a motor time
   /// constant in (0, dt/2), where RK4 is unstable). Starts at rest at the
   /// origin, level, rotors at f_min, t = 0.
-  explicit Simulator(const model::VehicleParams& params, const SimulatorOptions& options = {});
+  explicit Simulator(const model::VehicleConfig& params, const SimulatorConfig& options = {});
 
   /// Sets the state and time; rotor forces to f_rotor_N (clamped to the
   /// limits) or, without it, to f_min. Throws InputError when the state is
@@ -100,7 +100,7 @@ class Simulator {
   /// True when the vehicle sits on the ground plane (z <= 0).
   [[nodiscard]] bool on_ground() const noexcept;
   [[nodiscard]] const model::Allocator& allocator() const noexcept { return alloc_; }
-  [[nodiscard]] const model::VehicleParams& params() const noexcept { return params_; }
+  [[nodiscard]] const model::VehicleConfig& params() const noexcept { return params_; }
 
   /// Rotational kinetic energy 0.5 w^T I w (J).
   [[nodiscard]] double rotational_energy_J() const;
@@ -123,8 +123,8 @@ class Simulator {
   void derivative(double t, const Packed& X, const Input& u, bool contact, Packed& dX) const;
   void integrate(const Input& u);
 
-  model::VehicleParams params_;
-  SimulatorOptions opt_;
+  model::VehicleConfig params_;
+  SimulatorConfig opt_;
   model::Allocator alloc_;
   Eigen::Matrix3d I_, I_inv_;
   double dt_;

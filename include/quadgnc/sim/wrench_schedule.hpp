@@ -46,7 +46,7 @@ class WrenchSchedule {
   std::vector<WrenchSample> samples_;
 };
 
-struct ReplayOptions {
+struct ReplayConfig {
   double extra_duration_s = 0.0;  ///< simulate this long beyond the last row
   double output_period_s = 0.01;  ///< must be a whole number of simulator steps
 };
@@ -58,7 +58,7 @@ struct ReplayOptions {
 /// the start and every output_period_s, and at the end if it is not on the
 /// output grid. Throws InputError ("replay.output_period_s",
 /// "replay.extra_duration_s") for bad options.
-void replay(Simulator& sim, const WrenchSchedule& schedule, const ReplayOptions& options,
+void replay(Simulator& sim, const WrenchSchedule& schedule, const ReplayConfig& options,
             const std::function<void(const Simulator&)>& on_output);
 
 }  // namespace quadgnc::sim

@@ -33,7 +33,7 @@ namespace quadgnc::model {
 inline constexpr int kMaxRotors = 8;
 using RotorVector = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, kMaxRotors, 1>;
 
-struct VehicleParams {
+struct VehicleConfig {
   double mass_kg = 1.49;
   /// Inertia about the centre of mass in the body frame (kg m^2).
   Eigen::Matrix3d inertia_kgm2 = Eigen::Vector3d(17.2e-3, 18.5e-3, 26.75e-3).asDiagonal();
@@ -63,7 +63,7 @@ struct VehicleParams {
   [[nodiscard]] double hover_rotor_force_N() const { return mass_kg * gravity_mps2 / rotor_count; }
 };
 
-/// The Borea defaults (same as a default-constructed VehicleParams).
-[[nodiscard]] inline VehicleParams borea() { return VehicleParams{}; }
+/// The Borea defaults (same as a default-constructed VehicleConfig).
+[[nodiscard]] inline VehicleConfig borea() { return VehicleConfig{}; }
 
 }  // namespace quadgnc::model

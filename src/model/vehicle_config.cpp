@@ -1,4 +1,4 @@
-#include "quadgnc/model/vehicle_params.hpp"
+#include "quadgnc/model/vehicle_config.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <cmath>
@@ -17,7 +17,7 @@ void require_positive(double v, const char* field) {
 }
 }  // namespace
 
-void VehicleParams::validate() const {
+void VehicleConfig::validate() const {
   require_positive(mass_kg, "mass_kg");
   require_positive(arm_length_m, "arm_length_m");
   require_positive(propeller_diameter_m, "propeller_diameter_m");
