@@ -47,6 +47,12 @@ include(cmake/QuadgncLayers.cmake)
 # linker, not only by convention (see docs/architecture.md).
 quadgnc_layer(math)
 quadgnc_layer(opt)
+# The solver's role files are small units: GCC inlines Eigen's zeroing of
+# vector heads into them and then turns each into a memset call, which costs
+# more than the inline loop at the solver's sizes (a few kB per call).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(quadgnc_opt PRIVATE -fno-tree-loop-distribute-patterns)
+endif()
 quadgnc_layer(model    DEPS math)
 quadgnc_layer(sim      DEPS model math)
 quadgnc_layer(control  DEPS model math)

@@ -25,3 +25,9 @@ if(QUADGNC_PYTHON3)
                                    ${PROJECT_SOURCE_DIR})
   set_tests_properties(docs.links PROPERTIES LABELS docs)
 endif()
+
+# The solver's unit tests also reach its private headers (src/opt), e.g. the
+# warm-start policy.
+if(TARGET test_opt)
+  target_include_directories(test_opt PRIVATE ${PROJECT_SOURCE_DIR}/src/opt)
+endif()

@@ -355,21 +355,8 @@ class MpcQpEngine {
   int nx_ = 0, nu_ = 0, nt_ = 0, n_ = 0;
   bool has_solution_ = false;
   int prev_n_ = 0;
-  WarmStartPolicy policy_;
-  double deadline_us_ = 0.0;     // steady clock of this solve's time limit (0: none)
-  Clock::time_point t0_;         // start of this solve
-  int warm_shift_ = -1;          // the start this solve takes (after the policy)
-  bool keep_for_check_ = false;  // a warm request's iterate kept aside during the check
-  // The state of the interior-point loop.
-  struct Loop {
-    bool trial = false;      // the point under test comes with its residuals
-    bool polishing = false;  // ... and is the crossover's
-    int m = 1;               // rows in the iteration (the centring target's divisor)
-    // Crossover: the active set of the last iterate and of the last failed try.
-    std::uint64_t signature = 0, failed_signature = 0;
-    std::array<double, kResidualHistory> rp_hist{}, rd_hist{};
-  };
-  Loop loop_;
+  WarmStartPolicy policy_;    // same layout as the bookkeeping it replaces
+  double deadline_us_ = 0.0;  // steady clock of this solve's time limit (0: none)
 
   std::vector<MatXX> A_, Q_;
   std::vector<MatXU> B_;
@@ -477,6 +464,25 @@ class MpcQpEngine {
   double lin_scale_ = 1.0;
   double objective_constant_ = 0.0;
   double hessian_scale_ = 1.0;  // largest diagonal of Q_k, R_k, at least 1 (per solve)
+
+  // Members after the data of the original single class, so that every
+  // member above keeps its offset (Eigen's reductions over dynamic blocks of
+  // fixed-size members split at 16-byte boundaries: the rounding of, e.g.,
+  // the LLT of the Schur complement depends on the member's address modulo
+  // 16).
+  Clock::time_point t0_;         // start of this solve
+  int warm_shift_ = -1;          // the start this solve takes (after the policy)
+  bool keep_for_check_ = false;  // a warm request's iterate kept aside during the check
+  // The state of the interior-point loop.
+  struct Loop {
+    bool trial = false;      // the point under test comes with its residuals
+    bool polishing = false;  // ... and is the crossover's
+    int m = 1;               // rows in the iteration (the centring target's divisor)
+    // Crossover: the active set of the last iterate and of the last failed try.
+    std::uint64_t signature = 0, failed_signature = 0;
+    std::array<double, kResidualHistory> rp_hist{}, rd_hist{};
+  };
+  Loop loop_;
 };
 
 // y += M x (or M' x) over the stage's nonzeros when it is sparse.

@@ -3,13 +3,16 @@
 // a loader for MpcQpSolver, an independent dense reference (a plain dense
 // primal-dual interior point on the full KKT matrix, no structure), the
 // objective evaluated from the primal alone, and a KKT check from the
-// solver's primal, costates and bound multipliers. Header only.
+// solver's primal, costates and bound multipliers; random problems (feasible by
+// construction) and boxes around their unconstrained optimum, shared by the
+// solver's test files. Header only.
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <random>
 #include <utility>
 #include <vector>
 
@@ -300,6 +303,140 @@ void expect_kkt(const Mpc& p, const Solver& s, double tol) {
   EXPECT_LE(r.primal, 1e-9) << "primal feasibility";
   EXPECT_GE(r.dual, -1e-12) << "dual feasibility";
   EXPECT_LE(r.complementarity, tol) << "complementarity";
+}
+
+// ---- random problems shared by the solver tests --------------------------------
+using quadgnc::opt::MpcQpSolverX;
+using quadgnc::opt::SolveStatus;
+inline constexpr double kInfinity = std::numeric_limits<double>::infinity();
+
+// Sizes of a random problem.
+struct Size {
+  int N, nx, nu, nt;
+};
+
+// Simulates the inputs u from x0, widens the hard state boxes to contain the
+// trajectory and puts the terminal target at its end point: p is feasible.
+inline void make_feasible(Mpc& p, const std::vector<VectorXd>& u) {
+  VectorXd x = p.x0;
+  for (int k = 0; k < p.N; ++k) {
+    x = p.A[k] * x + p.B[k] * u[k] + p.c[k];
+    for (int i = 0; i < p.nx; ++i) {
+      if (p.w[k + 1](i) > 0.0) continue;  // soft rows may stay violated
+      p.xlb[k + 1](i) = std::min(p.xlb[k + 1](i), x(i) - 0.05);
+      p.xub[k + 1](i) = std::max(p.xub[k + 1](i), x(i) + 0.05);
+    }
+  }
+  p.d = p.C * x;
+}
+
+inline Mpc random_mpc(int N, int nx, int nu, int nt, unsigned seed, bool bounds,
+                      bool soft = false) {
+  std::mt19937 gen(seed);
+  std::normal_distribution<double> nd(0.0, 1.0);
+  std::uniform_real_distribution<double> ud(0.0, 1.0);
+  auto rnd = [&](int r, int c) {
+    MatrixXd m(r, c);
+    for (int i = 0; i < r; ++i)
+      for (int j = 0; j < c; ++j) m(i, j) = nd(gen);
+    return m;
+  };
+  Mpc p;
+  p.N = N;
+  p.nx = nx;
+  p.nu = nu;
+  p.nt = nt;
+  for (int k = 0; k <= N; ++k) {
+    MatrixXd A = MatrixXd::Identity(nx, nx) + 0.2 * rnd(nx, nx);
+    p.A.push_back(A);
+    p.B.push_back(rnd(nx, nu));
+    p.c.push_back(0.1 * rnd(nx, 1));
+    // PSD joint Hessian [Q S'; S R] of rank < nx + nu (singular) on even k.
+    const int rank = (k % 2 == 0) ? std::max(1, (nx + nu) / 2) : nx + nu;
+    MatrixXd L = rnd(nx + nu, rank);
+    MatrixXd H = L * L.transpose() / rank;
+    if (k % 2 == 1) H += 0.1 * MatrixXd::Identity(nx + nu, nx + nu);
+    p.Q.push_back(H.topLeftCorner(nx, nx));
+    p.R.push_back(H.bottomRightCorner(nu, nu) + 0.01 * MatrixXd::Identity(nu, nu));
+    p.S.push_back(H.bottomLeftCorner(nu, nx));
+    p.q.push_back(rnd(nx, 1));
+    p.r.push_back(rnd(nu, 1));
+    VectorXd xl = VectorXd::Constant(nx, -kInfinity), xu = VectorXd::Constant(nx, kInfinity);
+    VectorXd ul = VectorXd::Constant(nu, -kInfinity), uu = VectorXd::Constant(nu, kInfinity);
+    if (bounds) {
+      for (int i = 0; i < nx; ++i) {
+        if (ud(gen) < 0.6) xl(i) = -0.5 - ud(gen);
+        if (ud(gen) < 0.6) xu(i) = 0.5 + ud(gen);
+      }
+      for (int i = 0; i < nu; ++i) {
+        if (ud(gen) < 0.8) ul(i) = -0.3 - ud(gen);
+        if (ud(gen) < 0.8) uu(i) = 0.3 + ud(gen);
+      }
+    }
+    p.xlb.push_back(xl);
+    p.xub.push_back(xu);
+    p.ulb.push_back(ul);
+    p.uub.push_back(uu);
+    VectorXd w = VectorXd::Zero(nx);
+    if (soft)
+      for (int i = 0; i < nx; ++i) w(i) = (ud(gen) < 0.5) ? 0.5 + ud(gen) : 0.0;
+    p.w.push_back(w);
+  }
+  p.C = rnd(nt, nx);
+  p.x0 = 0.2 * rnd(nx, 1);
+  // Feasible by construction: an input sequence inside the input box.
+  std::vector<VectorXd> u(N, VectorXd(nu));
+  for (int k = 0; k < N; ++k) {
+    for (int i = 0; i < nu; ++i) {
+      const double lo = std::isfinite(p.ulb[k](i)) ? p.ulb[k](i) : -1.0;
+      const double hi = std::isfinite(p.uub[k](i)) ? p.uub[k](i) : 1.0;
+      u[k](i) = lo + (hi - lo) * ud(gen);
+    }
+  }
+  make_feasible(p, u);
+  return p;
+}
+
+// The problem of random_mpc(bounds = false) with finite bounds around its own
+// equality-constrained optimum z_u (computed by the interior-point iteration,
+// check off): margin > 0 leaves every bound idle (hard and soft rows), margin
+// < 0 on one state row cuts z_u off.
+inline Mpc boxed_around_unconstrained(int N, int nx, int nu, int nt, unsigned seed, double margin) {
+  Mpc p = random_mpc(N, nx, nu, nt, seed, false);
+  for (auto& Q : p.Q) Q += 0.1 * MatrixXd::Identity(nx, nx);
+  MpcQpSolverX ref;
+  MpcQpOptions opt;
+  opt.unconstrained_check = false;
+  load(p, ref, opt);
+  EXPECT_EQ(ref.solve().status, SolveStatus::kSolved);
+  for (int k = 0; k <= N; ++k) {
+    const VectorXd x = ref.state(k);
+    p.xlb[k] = x.array() - 0.05;
+    p.xub[k] = x.array() + 0.05;
+    if (k >= 1) p.w[k](0) = 2.0;  // one soft row per stage
+    if (k < N) {
+      const VectorXd u = ref.input(k);
+      p.ulb[k] = u.array() - 0.05;
+      p.uub[k] = u.array() + 0.05;
+    }
+  }
+  if (margin < 0.0) p.xub[N / 2](nx - 1) = VectorXd(ref.state(N / 2))(nx - 1) + margin;
+  return p;
+}
+
+inline Mpc p_with_x0(Mpc p, const VectorXd& x0) {
+  p.x0 = x0;
+  return p;
+}
+
+// Solves p (no presolve) with the given active-set limit.
+inline const quadgnc::opt::MpcQpSummary& solve_with_limit(const Mpc& p, MpcQpSolverX& s,
+                                                          int limit) {
+  MpcQpOptions opt;
+  opt.presolve_check = false;
+  opt.active_set_limit = limit;
+  load(p, s, opt);
+  return s.solve();
 }
 
 }  // namespace quadgnc::test_support
