@@ -28,7 +28,6 @@ using quadgnc::opt::MpcQpSolverX;
 using quadgnc::opt::SolveStatus;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-
 class RandomMpc : public ::testing::TestWithParam<Size> {};
 
 TEST_P(RandomMpc, MatchesDenseReferenceAndSatisfiesKkt) {
