@@ -39,3 +39,9 @@ add_test(NAME package.installed_example
                  -DMAX_ERROR_M=0.05 -DCONFIG=$<CONFIG> "-DEXTRA_FLAGS=${package_flags}"
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/package/installed_example.cmake)
 set_tests_properties(package.installed_example PROPERTIES LABELS package TIMEOUT 300)
+
+# The solver's unit tests also reach its private headers (src/opt), e.g. the
+# warm-start policy.
+if(TARGET test_opt)
+  target_include_directories(test_opt PRIVATE ${PROJECT_SOURCE_DIR}/src/opt)
+endif()

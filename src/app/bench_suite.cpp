@@ -84,7 +84,7 @@ std::vector<double> run(const StandardProblem& sp, const opt::MpcQpConfig& o, bo
 
 std::vector<BenchResult> run_bench_suite(const BenchConfig& options) {
   if (options.cold_repeats < 1) throw InputError("bench.cold_repeats", "must be >= 1");
-  options.solver.check();
+  options.solver.validate();
   const std::vector<std::string> names =
       options.problems.empty() ? StandardProblem::Names() : options.problems;
   std::vector<BenchResult> out;

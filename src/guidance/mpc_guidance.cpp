@@ -25,7 +25,7 @@ bool infeasible(const opt::MpcQpSummary& s) {
 
 MpcGuidance::MpcGuidance(const MpcGuidanceConfig& config)
     : config_(config), f_(config.formulation) {
-  config_.solver.check();
+  config_.solver.validate();
   if (config_.mode == MpcGuidanceConfig::Mode::kTbvp) {
     if (!(config_.arrival_time_s > config_.departure_time_s)) {
       throw InputError("target.arrival_time_s", "must be later than target.departure_time_s");
