@@ -97,10 +97,9 @@ std::vector<BenchResult> run_bench_suite(const BenchConfig& options) {
     MpcGuidanceSolver s;
     s.setup(f, options.solver);
     // The first solve after setup finds instructions and data in memory,
-    // not in the caches (tracking-figure8-N10: 236 us against 28 us for the
-    // next ones): it is reported apart (first_us), and median and p99 are
-    // over the cold_repeats solves after it, as a receding-horizon loop
-    // sees them.
+    // not in the caches, and can take several times as long as the next
+    // ones: it is reported apart (first_us), and median and p99 are over the
+    // cold_repeats solves after it, as a receding-horizon loop sees them.
     r.first_us = timed_solve(s, f, false);
     r.status = s.summary().status;
     r.objective = s.objective();
