@@ -7,9 +7,9 @@
       S.wall_time_s.toFixed(1) + ' s wall. Success: ' + S.success_criterion +
       '. Green: success, red: failure.';
   var tbl = document.getElementById('summary');
-  ['success_rate', 'successes', 'errors', 'diverged', 'runs_with_fallback', 'final_error_m',
-   'max_tilt_deg', 'max_rotor_force_n', 'solve_median_us', 'solve_max_us', 'saturation_time_s',
-   'dispersions', 'runs_per_s'].forEach(function (k) {
+  ['success_rate', 'successes', 'verdicts', 'errors', 'diverged', 'runs_with_fallback',
+   'final_error_m', 'max_tilt_deg', 'max_rotor_force_n', 'solve_median_us', 'solve_max_us',
+   'saturation_time_s', 'dispersions', 'runs_per_s'].forEach(function (k) {
     var v = S[k], row = tbl.insertRow();
     row.insertCell().textContent = k;
     row.insertCell().textContent =

@@ -7,6 +7,12 @@
   document.getElementById('subtitle').textContent =
       'method ' + D.method + ', ' + t.length + ' samples of ' + D.limits.sample_time_s +
       ' s; local frame x north, y west, z up. Dashed red: guidance bounds / vehicle limits.';
+  // The headline: the verdict, when its first event happened and why.
+  var S = D.summary, verdict = document.getElementById('verdict');
+  verdict.textContent = S.verdict + ' at t = ' + S.verdict_time_s.toFixed(2) + ' s: ' +
+      S.verdict_reason;
+  verdict.className = 'verdict ' +
+      (['arrived', 'tracked', 'landed'].indexOf(S.verdict) >= 0 ? 'good' : 'bad');
   var tbl = document.getElementById('summary');
   Object.keys(D.summary).forEach(function (k) {
     var v = D.summary[k];
@@ -168,7 +174,8 @@
       }).join(',');
     }
     var drawn = document.querySelectorAll('.js-plotly-plot').length;
-    document.getElementById('check').textContent = 'points=' + n + ' final=' + fin +
+    document.getElementById('check').textContent = 'verdict=' + S.verdict + ' points=' + n +
+        ' final=' + fin +
         ' errors=' + window.quadgncErrors + ' plots=' + drawn + (extra || '');
   }
   Promise.all(plots).then(function () { report(''); }, function (e) {

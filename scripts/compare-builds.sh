@@ -3,7 +3,7 @@
 # restructuring work, whose results must not move.
 #
 #   scripts/compare-builds.sh OLD_BUILD NEW_BUILD [--repeats N] [--keep DIR]
-#                             [--scenario FILE]...
+#                             [--ignore-added] [--scenario FILE]...
 #
 # OLD_BUILD and NEW_BUILD are CMake build directories holding
 # apps/quadgnc/quadgnc (or the quadgnc executables themselves).
@@ -27,13 +27,16 @@
 #      without its comment line and its timing column solve_time_us.
 #    report.html is not compared (it embeds the same data and timings).
 # --keep DIR keeps both builds' outputs in DIR (default: a temporary folder).
+# --ignore-added compares only what the old build writes: summary.json keys
+# and log.csv columns that only the new build writes are left out (for a
+# change that adds outputs and must not move the old ones).
 #
 # Prints one line per item, "identical" or "DIFFERENT: <first difference>";
 # exits 1 when anything differs or fails to run, 0 otherwise.
 set -uo pipefail
 
 usage() {
-  echo "usage: $0 OLD_BUILD NEW_BUILD [--repeats N] [--keep DIR] [--scenario FILE]..." >&2
+  echo "usage: $0 OLD_BUILD NEW_BUILD [--repeats N] [--keep DIR] [--ignore-added] [--scenario FILE]..." >&2
   exit 2
 }
 [ $# -ge 2 ] || usage
@@ -42,10 +45,12 @@ shift 2
 repeats=3
 keep=""
 scenarios=()
+ignore_added=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --repeats) repeats=${2:?}; shift 2 ;;
     --keep) keep=${2:?}; shift 2 ;;
+    --ignore-added) ignore_added=1; shift ;;
     --scenario) scenarios+=("${2:?}"); shift 2 ;;
     *) usage ;;
   esac
@@ -83,10 +88,11 @@ report() {  # report ITEM STATUS_LINE
 
 # The comparison of two outputs: kind is bench, summary or log.
 compare() {  # compare KIND OLD_FILE NEW_FILE
-  "$python" - "$@" <<'PY'
-import csv, json, re, sys
+  IGNORE_ADDED=$ignore_added "$python" - "$@" <<'PY'
+import csv, json, os, re, sys
 
 kind, old_path, new_path = sys.argv[1:4]
+IGNORE_ADDED = os.environ.get("IGNORE_ADDED") == "1"
 TIMING = re.compile(r"(_us$|wall|elapsed)")
 
 
@@ -114,7 +120,8 @@ def flatten(value, prefix=""):
 def first_json_difference(a, b):
     fa = {k: v for k, v in flatten(a).items() if not is_timing(k)}
     fb = {k: v for k, v in flatten(b).items() if not is_timing(k)}
-    for k in sorted(set(fa) | set(fb)):
+    keys = set(fa) if IGNORE_ADDED else set(fa) | set(fb)
+    for k in sorted(keys):
         if k not in fa:
             return f"{k}: only in new ({fb[k]!r})"
         if k not in fb:
@@ -139,6 +146,9 @@ def read_log(path):
 def first_log_difference(a_path, b_path):
     ha, ra = read_log(a_path)
     hb, rb = read_log(b_path)
+    if IGNORE_ADDED and set(ha) <= set(hb):
+        keep = [hb.index(name) for name in ha]
+        hb, rb = ha, [[r[i] for i in keep] for r in rb]
     if ha != hb:
         return f"columns differ: {ha} -> {hb}"
     for n, (x, y) in enumerate(zip(ra, rb)):

@@ -6,6 +6,10 @@
 
 namespace quadgnc::cli {
 
+/// Exit code of `quadgnc run --fail-on V,...` when the flight's verdict is
+/// one of V (errors exit 1; docs/outputs.md "Verdicts").
+inline constexpr int kVerdictExitCode = 3;
+
 void add_simulate_command(CLI::App& app);
 void add_run_command(CLI::App& app);
 void add_plan_command(CLI::App& app);

@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <set>
+#include <sstream>
 
 #include "commands.hpp"
 #include "quadgnc/app/flight_output.hpp"
@@ -45,6 +47,28 @@ class ProgressLine {
   std::chrono::steady_clock::time_point start_, last_;
 };
 
+/// The verdicts of --fail-on: a comma list of verdict names.
+std::set<flight::Verdict> parse_fail_on(const std::string& list) {
+  std::set<flight::Verdict> out;
+  if (list.empty()) return out;
+  std::string names;
+  for (flight::Verdict v : flight::kAllVerdicts) {
+    names += names.empty() ? "" : ", ";
+    names += flight::to_string(v);
+  }
+  std::stringstream in(list);
+  std::string name;
+  while (std::getline(in, name, ',')) {
+    const auto v = flight::verdict_from_name(name);
+    if (!v) {
+      throw InputError("--fail-on", "unknown verdict '" + name + "' (one of " + names + ")");
+    }
+    out.insert(*v);
+  }
+  if (list.back() == ',') throw InputError("--fail-on", "empty verdict name in '" + list + "'");
+  return out;
+}
+
 }  // namespace
 
 void add_run_command(CLI::App& app) {
@@ -53,10 +77,16 @@ void add_run_command(CLI::App& app) {
   auto scenario = std::make_shared<std::string>();
   auto out = std::make_shared<std::string>("out");
   auto quiet = std::make_shared<bool>(false);
+  auto fail_on = std::make_shared<std::string>();
   cmd->add_option("scenario", *scenario, "Scenario file (TOML)")->required();
   cmd->add_option("--out", *out, "Output folder")->capture_default_str();
   cmd->add_flag("--quiet", *quiet, "Print nothing on success");
-  cmd->callback([scenario, out, quiet] {
+  cmd->add_option("--fail-on", *fail_on,
+                  "Comma list of verdicts (e.g. crashed,diverged,missed) that make the run exit "
+                  "with code " +
+                      std::to_string(kVerdictExitCode) + " (outputs still written)");
+  cmd->callback([scenario, out, quiet, fail_on] {
+    const std::set<flight::Verdict> failing = parse_fail_on(*fail_on);
     const flight::FlightConfig config = app::load_scenario(*scenario);
     flight::FlightResult result;
     {
@@ -68,6 +98,11 @@ void add_run_command(CLI::App& app) {
       std::cout << app::human_summary(result);
       std::cout << "  wrote " << *out << "/log.csv, " << *out << "/summary.json, " << *out
                 << "/report.html\n";
+    }
+    if (failing.count(result.summary.verdict) > 0) {
+      std::cerr << "quadgnc: verdict " << flight::to_string(result.summary.verdict)
+                << " (--fail-on " << *fail_on << ")\n";
+      throw CLI::RuntimeError(kVerdictExitCode);
     }
   });
 }

@@ -38,7 +38,7 @@ std::vector<std::string> log_columns(int rotor_count) {
   add_vec(c, "p_est", "m");
   add_vec(c, "v_est", "mps");
   for (const char* s : {"roll_est_deg", "pitch_est_deg", "yaw_est_deg", "nav_position_error_m",
-                        "nav_attitude_error_deg"}) {
+                        "nav_attitude_error_deg", "event"}) {
     c.emplace_back(s);
   }
   return c;
@@ -54,7 +54,10 @@ void write_log_csv(const std::string& path, const flight::FlightResult& result, 
          "the "
          "EMC disturbance estimates at t (acceleration, local; yaw torque I_zz D_psi; 0 when "
          "disturbance estimation is off); p_est/v_est/*_est_deg the navigator's estimate at t (the "
-         "truth without sensors) and nav_*_error its error against the truth.\n";
+         "truth without sensors) and nav_*_error its error against the truth; event what happened "
+         "in "
+         "[t, t+Ts) (touchdown, crashed, diverged, navigation_lost, landed, arrived; ';' between "
+         "two).\n";
   const auto cols = log_columns(rotor_count);
   for (std::size_t i = 0; i < cols.size(); ++i) out << (i ? "," : "") << cols[i];
   out << "\n";
@@ -95,6 +98,8 @@ void write_log_csv(const std::string& path, const flight::FlightResult& result, 
                      r.nav_attitude_error_deg}) {
       num(v);
     }
+    line += ',';
+    line += flight::event_names(r.events);
     out << line << "\n";
   }
   if (!out) throw InputError("--out", "failed while writing '" + path + "'");
@@ -141,6 +146,25 @@ nlohmann::json summary_json(const flight::FlightResult& result) {
   j["nav_attitude_error_max_deg"] = s.nav_attitude_error_max_deg;
   j["gps_rejected"] = s.gps_rejected;
   j["status"] = s.status;
+  j["verdict"] = flight::to_string(s.verdict);
+  j["verdict_time_s"] = s.verdict_time_s;
+  j["verdict_reason"] = s.verdict_reason;
+  auto event = [](const flight::FlightEvent& e) {
+    return e.happened() ? nlohmann::json{{"t_s", e.t_s}, {"reason", e.reason}}
+                        : nlohmann::json(nullptr);
+  };
+  j["events"] = {{"crashed", event(s.crashed)},
+                 {"diverged", event(s.diverged)},
+                 {"navigation_lost", event(s.navigation_lost)}};
+  j["touchdowns"] = s.touchdowns;
+  const bool touched = s.touchdown_time_s >= 0.0;
+  auto or_null = [&](double v) { return touched ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  j["touchdown_time_s"] = or_null(s.touchdown_time_s);
+  j["touchdown_speed_mps"] = or_null(s.touchdown_speed_mps);
+  j["touchdown_tilt_deg"] = or_null(s.touchdown_tilt_deg);
+  j["max_ground_tilt_deg"] = s.max_ground_tilt_deg;
+  j["rms_reference_error_m"] = s.rms_reference_error_m;
+  j["max_reference_error_m"] = s.max_reference_error_m;
   return j;
 }
 
@@ -159,7 +183,14 @@ void write_run_outputs(const flight::FlightResult& result, const flight::FlightC
 std::string human_summary(const flight::FlightResult& result) {
   const auto& s = result.summary;
   std::string out;
-  out += fmt::format("{} ({}): {}, {} samples\n", s.scenario, s.method, s.status, s.steps);
+  out += fmt::format("{} ({}): {} at t = {:.2f} s: {}\n", s.scenario, s.method,
+                     flight::to_string(s.verdict), s.verdict_time_s, s.verdict_reason);
+  out += fmt::format("  status {}, {} samples", s.status, s.steps);
+  if (s.touchdown_time_s >= 0.0) {
+    out += fmt::format(", hardest touchdown at t = {:.2f} s: {:.2f} m/s, tilt {:.1f} deg",
+                       s.touchdown_time_s, s.touchdown_speed_mps, s.touchdown_tilt_deg);
+  }
+  out += "\n";
   out += fmt::format("  final position error {:.4f} m", s.final_position_error_m);
   if (s.time_to_target_s >= 0.0)
     out += fmt::format(", within 5 cm from t = {:.1f} s", s.time_to_target_s);

@@ -149,7 +149,10 @@ flight::FlightConfig run_config(const flight::FlightConfig& nominal,
 }
 
 bool run_succeeded(const flight::FlightSummary& s, const MonteCarloConfig& settings) {
-  return s.status != "diverged" && std::isfinite(s.final_position_error_m) &&
+  const bool good_verdict = s.verdict == flight::Verdict::kArrived ||
+                            s.verdict == flight::Verdict::kTracked ||
+                            s.verdict == flight::Verdict::kLanded;
+  return good_verdict && s.status != "diverged" && std::isfinite(s.final_position_error_m) &&
          s.final_position_error_m < settings.success_final_error_m &&
          s.min_altitude_m >= settings.success_min_altitude_m;
 }
@@ -242,7 +245,8 @@ std::vector<std::string> campaign_columns() {
           "fallbacks",
           "infeasible_solves",
           "saturation_time_s",
-          "success"};
+          "success",
+          "verdict"};
 }
 
 void write_runs_csv(const std::string& path, const CampaignResult& result) {
@@ -274,6 +278,8 @@ void write_runs_csv(const std::string& path, const CampaignResult& result) {
     line += fmt::format(",{},{}", s.fallbacks, s.infeasible_solves);
     num(s.saturation_time_s);
     line += r.success ? ",1" : ",0";
+    line += ",";
+    line += r.error.empty() ? flight::to_string(s.verdict) : "error";
     out << line << "\n";
   }
   if (!out) throw InputError("--out", "failed while writing '" + path + "'");
@@ -288,12 +294,16 @@ nlohmann::json campaign_summary_json(const flight::FlightConfig& nominal,
   const auto& runs = result.runs;
   int successes = 0, errors = 0, diverged = 0, with_fallback = 0;
   std::vector<double> final_err, tilt, rotor, solve_med, solve_max, sat;
+  json verdicts = json::object();
+  for (flight::Verdict v : flight::kAllVerdicts) verdicts[flight::to_string(v)] = 0;
   for (const auto& r : runs) {
     successes += r.success ? 1 : 0;
     if (!r.error.empty()) {
       ++errors;
       continue;
     }
+    verdicts[flight::to_string(r.summary.verdict)] =
+        verdicts[flight::to_string(r.summary.verdict)].get<int>() + 1;
     diverged += r.summary.status == "diverged" ? 1 : 0;
     with_fallback += r.summary.fallbacks > 0 ? 1 : 0;
     final_err.push_back(r.summary.final_position_error_m);
@@ -325,13 +335,15 @@ nlohmann::json campaign_summary_json(const flight::FlightConfig& nominal,
                       {"velocity_mps", settings.velocity_mps},
                       {"sensor_noise_scale", settings.sensor_noise_scale},
                       {"wall_clock_budgets", settings.wall_clock_budgets}};
-  j["success_criterion"] =
-      fmt::format("no error, not diverged, final position error < {} m, min altitude >= {} m",
-                  settings.success_final_error_m, settings.success_min_altitude_m);
+  j["success_criterion"] = fmt::format(
+      "no error, verdict arrived, tracked or landed, not diverged, final position "
+      "error < {} m, min altitude >= {} m",
+      settings.success_final_error_m, settings.success_min_altitude_m);
   j["successes"] = successes;
   j["success_rate"] = n > 0 ? static_cast<double>(successes) / n : 0.0;
   j["errors"] = errors;
   j["diverged"] = diverged;
+  j["verdicts"] = verdicts;
   j["runs_with_fallback"] = with_fallback;
   j["final_error_m"] = stats(final_err);
   j["max_tilt_deg"] = stats(tilt);

@@ -434,6 +434,25 @@ void read_navigation(TableReader t, flight::NavigationConfig& n) {
   t.finish();
 }
 
+void read_success(TableReader t, flight::SuccessConfig& s) {
+  using NC = NumberCheck;
+  for (auto [key, value] : {std::pair{"position_tolerance_m", &s.position_tolerance_m},
+                            std::pair{"tracking_rms_max_m", &s.tracking_rms_max_m},
+                            std::pair{"tracking_peak_max_m", &s.tracking_peak_max_m},
+                            std::pair{"impact_speed_max_mps", &s.impact_speed_max_mps},
+                            std::pair{"envelope_m", &s.envelope_m},
+                            std::pair{"navigation_error_max_m", &s.navigation_error_max_m}}) {
+    *value = t.number(key, *value, NC::kPositive);
+  }
+  s.settle_time_s = t.number("settle_time_s", s.settle_time_s, NC::kNonNegative);
+  for (auto [key, value] : {std::pair{"ground_tilt_max_deg", &s.ground_tilt_max_deg},
+                            std::pair{"air_tilt_max_deg", &s.air_tilt_max_deg}}) {
+    *value = t.number(key, *value, NC::kPositive);
+    if (*value > 180.0) t.fail(key, "must be in (0, 180] deg, got " + std::to_string(*value));
+  }
+  t.finish();
+}
+
 void read_montecarlo(TableReader t, MonteCarloConfig& m) {
   const std::string dist = t.string("distribution", "uniform", {"uniform", "gaussian"});
   m.distribution =
@@ -490,6 +509,7 @@ flight::FlightConfig parse_scenario(std::string_view toml_text, const std::strin
         target.number("departure_time_s", c.target.departure_time_s, NumberCheck::kNonNegative);
     c.target.arrival_time_s = target.number("arrival_time_s", NumberCheck::kPositive);
     if (auto y = target.number("yaw_deg")) c.target.yaw_rad = *y * kDeg;
+    c.target.land = target.boolean("land", c.target.land);
     target.finish();
   }
 
@@ -505,6 +525,7 @@ flight::FlightConfig parse_scenario(std::string_view toml_text, const std::strin
   }
   read_faults(root.table("faults"), c.sensors, c.rotor_faults, c.disturbances);
   read_navigation(root.table("navigation"), c.navigation);
+  read_success(root.table("success"), c.success);
   {  // Checked here too, so that a bad [montecarlo] fails `run` as well.
     MonteCarloConfig unused;
     read_montecarlo(root.table("montecarlo"), unused);

@@ -1,10 +1,53 @@
 #include "quadgnc/flight/flight.hpp"
 
+#include <utility>
+
 #include "quadgnc/error.hpp"
 #include "quadgnc/flight/flight_loop.hpp"
 #include "quadgnc/guidance/polynomial_guidance.hpp"
 
 namespace quadgnc::flight {
+
+const char* to_string(Verdict v) noexcept {
+  switch (v) {
+    case Verdict::kArrived:
+      return "arrived";
+    case Verdict::kTracked:
+      return "tracked";
+    case Verdict::kMissed:
+      return "missed";
+    case Verdict::kCrashed:
+      return "crashed";
+    case Verdict::kDiverged:
+      return "diverged";
+    case Verdict::kNavigationLost:
+      return "navigation_lost";
+    case Verdict::kLanded:
+      return "landed";
+  }
+  return "unknown";
+}
+
+std::optional<Verdict> verdict_from_name(std::string_view name) noexcept {
+  for (Verdict v : kAllVerdicts) {
+    if (name == to_string(v)) return v;
+  }
+  return std::nullopt;
+}
+
+std::string event_names(unsigned events) {
+  static constexpr std::pair<unsigned, const char*> kNames[] = {
+      {kEventTouchdown, "touchdown"}, {kEventCrashed, "crashed"},
+      {kEventDiverged, "diverged"},   {kEventNavigationLost, "navigation_lost"},
+      {kEventLanded, "landed"},       {kEventArrived, "arrived"}};
+  std::string out;
+  for (const auto& [bit, name] : kNames) {
+    if (!(events & bit)) continue;
+    if (!out.empty()) out += ';';
+    out += name;
+  }
+  return out;
+}
 
 Eigen::Vector3d goal_position(const FlightConfig& config) {
   if (config.target.given) return config.target.position_m;

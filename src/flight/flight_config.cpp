@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <utility>
 
@@ -58,6 +59,14 @@ model::VehicleConfig FlightConfig::true_vehicle() const {
   v.inertia_kgm2 *= 1.0 + model_errors.inertia_error;
   return v;
 }
+
+namespace {
+std::string num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+}  // namespace
 
 void FlightConfig::validate() const {
   vehicle.validate();
@@ -135,12 +144,41 @@ void FlightConfig::validate() const {
                        "z is below the altitude floor guidance.bounds.z_min_m (" +
                            std::to_string(guidance.bounds.position_min_m.z()) + " m)");
     }
+    if (target.land && target.position_m.z() != 0.0) {
+      throw InputError("target.position_m",
+                       "z must be 0 (the ground) with target.land = true (got " +
+                           num(target.position_m.z()) + ")");
+    }
+    if (target.land && guidance.method == GuidanceMethod::kTracking) {
+      throw InputError("target.land", "needs targeting guidance (\"tbvp\" or \"polynomial\")");
+    }
     if (target.arrival_time_s && !(*target.arrival_time_s > target.departure_time_s)) {
       throw InputError("target.arrival_time_s", "must be later than target.departure_time_s");
     }
   }
   if (guidance.polynomial.t_min_s > guidance.polynomial.t_max_s) {
     throw InputError("guidance.polynomial.t_min_s", "must not exceed t_max_s");
+  }
+  for (const auto& [value, field] :
+       {std::pair{success.position_tolerance_m, "success.position_tolerance_m"},
+        std::pair{success.tracking_rms_max_m, "success.tracking_rms_max_m"},
+        std::pair{success.tracking_peak_max_m, "success.tracking_peak_max_m"},
+        std::pair{success.impact_speed_max_mps, "success.impact_speed_max_mps"},
+        std::pair{success.envelope_m, "success.envelope_m"},
+        std::pair{success.navigation_error_max_m, "success.navigation_error_max_m"}}) {
+    if (!std::isfinite(value) || !(value > 0.0)) {
+      throw InputError(field, "must be positive and finite (got " + std::to_string(value) + ")");
+    }
+  }
+  if (!std::isfinite(success.settle_time_s) || success.settle_time_s < 0.0) {
+    throw InputError("success.settle_time_s", "must be finite and >= 0");
+  }
+  for (const auto& [value, field] :
+       {std::pair{success.ground_tilt_max_deg, "success.ground_tilt_max_deg"},
+        std::pair{success.air_tilt_max_deg, "success.air_tilt_max_deg"}}) {
+    if (!(value > 0.0 && value <= 180.0)) {
+      throw InputError(field, "must be in (0, 180] deg (got " + std::to_string(value) + ")");
+    }
   }
   if (guidance.mpc.control_horizon && guidance.mpc.horizon &&
       *guidance.mpc.control_horizon > *guidance.mpc.horizon) {

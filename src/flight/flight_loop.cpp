@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdarg>
+#include <cstdio>
 #include <numbers>
 #include <string>
 
@@ -14,6 +16,19 @@ constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 constexpr double kArrivalTolerance_m = 0.05;  ///< "at the target" for time_to_target_s
 /// Zero-velocity updates during the pad alignment (100 Hz).
 constexpr double kAlignmentUpdatePeriod_s = 0.01;
+/// A touchdown counts once the vehicle has been this high since its last
+/// ground contact (a vehicle hovering on the pad touches down at ~0 m/s).
+constexpr double kAirborneHeight_m = 0.05;
+
+/// printf into a std::string (the reasons of events and verdicts).
+std::string format(const char* fmt, ...) {
+  char buf[256];
+  va_list args;
+  va_start(args, fmt);
+  std::vsnprintf(buf, sizeof buf, fmt, args);
+  va_end(args);
+  return buf;
+}
 
 /// Roll and pitch in the convention of thesis eq. 5.12 from a thrust
 /// direction b3 (local): b3 = [s_phi c_theta, s_theta, c_phi c_theta].
@@ -142,6 +157,10 @@ FlightLoop::FlightLoop(const FlightConfig& config)
       n_samples_(
           static_cast<int>(std::ceil(config_.simulation.duration_s / sample_time_s_ - 1e-9))) {
   result_.target_m = goal_position(config_);
+  start_local_ = config_.initial.position_m;
+  if (config_.guidance.method == GuidanceMethod::kTracking) {
+    reference_.emplace(tracking_reference(config_));
+  }
   start_navigation(initial_state(config_));
   auto& S = result_.summary;
   S.scenario = config_.name;
@@ -278,7 +297,7 @@ void FlightLoop::fly_sample(SampleRecord& rec) {
     integrate(f_cmd);
     sense();
     navigate();
-    watch();
+    watch(rec);
   }
   rec.a_local = (sim_.state().v_local - rec.v_local) / sample_time_s_;
   auto& S = result_.summary;
@@ -289,8 +308,20 @@ void FlightLoop::fly_sample(SampleRecord& rec) {
 }
 
 /// The record joins the log; its state enters the per-sample statistics.
-void FlightLoop::log(const SampleRecord& rec) {
+/// Flying on the estimate, an estimate farther than
+/// success.navigation_error_max_m from the truth is a lost navigation.
+void FlightLoop::log(SampleRecord& rec) {
   auto& S = result_.summary;
+  if (on_estimate_ && rec.nav_position_error_m > config_.success.navigation_error_max_m) {
+    event(S.navigation_lost, kEventNavigationLost, rec, rec.t_s,
+          format("navigation position error %.3g m (limit %.3g m)", rec.nav_position_error_m,
+                 config_.success.navigation_error_max_m));
+  }
+  if (reference_) {
+    const double e = (rec.p_local - reference_->evaluate(rec.t_s).p_local).norm();
+    sq_reference_m2_ += e * e;
+    S.max_reference_error_m = std::max(S.max_reference_error_m, e);
+  }
   sq_nav_position_m2_ += rec.nav_position_error_m * rec.nav_position_error_m;
   sq_nav_attitude_deg2_ += rec.nav_attitude_error_deg * rec.nav_attitude_error_deg;
   S.nav_position_error_max_m = std::max(S.nav_position_error_max_m, rec.nav_position_error_m);
@@ -315,6 +346,10 @@ control::ControlOutput FlightLoop::control() {
 model::RotorVector FlightLoop::dispatch(const control::ControlOutput& u, SampleRecord& rec) {
   Eigen::Vector4d wrench;
   wrench << u.thrust_N, u.torque_body_Nm;
+  if (rotors_idle_) {
+    return model::RotorVector::Constant(config_.vehicle.rotor_count,
+                                        config_.vehicle.rotor_force_min_N);
+  }
   model::AllocationReport report;
   const model::RotorVector f_cmd = sim_.allocator().allocate(wrench, &report);
   if (report.saturated) {
@@ -335,15 +370,73 @@ void FlightLoop::navigate() {
   if (sensors_) feed_navigator(*sensors_, *navigator_);
 }
 
-/// Divergence (a non-finite state ends the flight) and the per-step peaks.
-void FlightLoop::watch() {
+void FlightLoop::event(FlightEvent& first, unsigned bit, SampleRecord& rec, double t_s,
+                       const std::string& reason) {
+  if (first.happened()) return;
+  first.t_s = t_s;
+  first.reason = reason;
+  rec.events |= bit;
+}
+
+/// Ground contact, divergence (a non-finite state ends the flight) and the
+/// per-step peaks.
+void FlightLoop::watch(SampleRecord& rec) {
   const auto& x = sim_.state();
+  auto& S = result_.summary;
+  const double t = sim_.time_s();
   if (!x.p_local.allFinite() || !x.v_local.allFinite() || !x.w_body.allFinite()) {
     diverged_ = true;
+    event(S.diverged, kEventDiverged, rec, t, "non-finite state");
     return;
   }
-  auto& S = result_.summary;
-  S.max_tilt_deg = std::max(S.max_tilt_deg, tilt_deg(x.q_local_body.toRotationMatrix()));
+  const double tilt = tilt_deg(x.q_local_body.toRotationMatrix());
+  const SuccessConfig& ok = config_.success;
+  if (sim_.touched_down()) {
+    const double speed = sim_.impact_velocity_local().norm();
+    if (max_z_since_contact_m_ > kAirborneHeight_m || speed > ok.impact_speed_max_mps) {
+      ++S.touchdowns;
+      rec.events |= kEventTouchdown;
+      if (S.touchdown_time_s < 0.0 || speed > S.touchdown_speed_mps) {
+        S.touchdown_time_s = t;
+        S.touchdown_speed_mps = speed;
+        S.touchdown_tilt_deg = tilt;
+      }
+    }
+    if (speed > ok.impact_speed_max_mps) {
+      event(S.crashed, kEventCrashed, rec, t,
+            format("ground impact at %.3g m/s (limit %.3g m/s)", speed, ok.impact_speed_max_mps));
+    } else if (config_.target.land && max_z_since_contact_m_ > kAirborneHeight_m && !rotors_idle_) {
+      // The requested landing: idle the rotors from here on.
+      rotors_idle_ = true;
+      event(landed_, kEventLanded, rec, t,
+            format("touchdown at %.3g m/s, tilt %.1f deg, %.3g m from the target", speed, tilt,
+                   (x.p_local - result_.target_m).norm()));
+    }
+  }
+  if (sim_.on_ground()) {
+    max_z_since_contact_m_ = 0.0;
+    S.max_ground_tilt_deg = std::max(S.max_ground_tilt_deg, tilt);
+    if (tilt > ok.ground_tilt_max_deg) {
+      event(S.crashed, kEventCrashed, rec, t,
+            format("tilt %.1f deg on the ground (limit %.3g deg)", tilt, ok.ground_tilt_max_deg));
+    }
+  } else {
+    max_z_since_contact_m_ = std::max(max_z_since_contact_m_, x.p_local.z());
+    if (tilt > ok.air_tilt_max_deg) {
+      event(S.diverged, kEventDiverged, rec, t,
+            format("tilt %.1f deg in the air (limit %.3g deg)", tilt, ok.air_tilt_max_deg));
+    }
+  }
+  if (!S.diverged.happened()) {
+    double d = std::min((x.p_local - start_local_).norm(), (x.p_local - result_.target_m).norm());
+    if (reference_) d = std::min(d, (x.p_local - reference_->evaluate(t).p_local).norm());
+    if (d > ok.envelope_m) {
+      event(S.diverged, kEventDiverged, rec, t,
+            format("%.4g m from the start, the goal and the reference (envelope %.3g m)", d,
+                   ok.envelope_m));
+    }
+  }
+  S.max_tilt_deg = std::max(S.max_tilt_deg, tilt);
   const auto& f = sim_.rotor_forces_N();
   S.max_thrust_N = std::max(S.max_thrust_N, f.sum());
   S.max_rotor_force_N = std::max(S.max_rotor_force_N, f.maxCoeff());
@@ -356,6 +449,7 @@ FlightResult FlightLoop::finish() {
   summarise_tracking();
   summarise_navigation();
   summarise_solves();
+  judge();
   auto& S = result_.summary;
   if (diverged_)
     S.status = "diverged";
@@ -399,6 +493,78 @@ void FlightLoop::summarise_navigation() {
     S.gps_rejected = navigator_->ekf().stats(nav::Correction::kGpsPosition).rejected +
                      navigator_->ekf().stats(nav::Correction::kGpsVelocity).rejected;
   }
+}
+
+/// The verdict: the first crash, else the first of a divergence and a lost
+/// navigation, else the requested landing, else the end of the flight:
+/// arrived / tracked when within success.position_tolerance_m of the goal for
+/// the last success.settle_time_s (a moving reference: RMS and peak error
+/// within their limits), else missed.
+void FlightLoop::judge() {
+  auto& S = result_.summary;
+  const SuccessConfig& ok = config_.success;
+  auto& samples = result_.samples;
+  const double n_rec = static_cast<double>(samples.size());
+  S.rms_reference_error_m = reference_ ? std::sqrt(sq_reference_m2_ / n_rec) : 0.0;
+  const double t_end = samples.back().t_s;
+  auto set = [&](Verdict v, double t, std::string reason) {
+    S.verdict = v;
+    S.verdict_time_s = t;
+    S.verdict_reason = std::move(reason);
+  };
+  if (S.crashed.happened()) return set(Verdict::kCrashed, S.crashed.t_s, S.crashed.reason);
+  const bool lost_first = S.navigation_lost.happened() &&
+                          (!S.diverged.happened() || S.navigation_lost.t_s <= S.diverged.t_s);
+  if (lost_first) {
+    return set(Verdict::kNavigationLost, S.navigation_lost.t_s, S.navigation_lost.reason);
+  }
+  if (S.diverged.happened()) return set(Verdict::kDiverged, S.diverged.t_s, S.diverged.reason);
+  if (landed_.happened()) {
+    if (S.final_position_error_m <= ok.position_tolerance_m) {
+      return set(Verdict::kLanded, landed_.t_s, landed_.reason);
+    }
+    return set(Verdict::kMissed, t_end,
+               format("landed %.3g m from the target (tolerance %.3g m)", S.final_position_error_m,
+                      ok.position_tolerance_m));
+  }
+
+  const bool tracking = config_.guidance.method == GuidanceMethod::kTracking;
+  const bool moving_reference =
+      tracking && reference_->type() != guidance::ReferenceTrajectory::Type::kStep;
+  if (moving_reference) {
+    if (S.rms_reference_error_m <= ok.tracking_rms_max_m &&
+        S.max_reference_error_m <= ok.tracking_peak_max_m) {
+      return set(Verdict::kTracked, t_end,
+                 format("reference error RMS %.3g m, peak %.3g m (limits %.3g, %.3g m)",
+                        S.rms_reference_error_m, S.max_reference_error_m, ok.tracking_rms_max_m,
+                        ok.tracking_peak_max_m));
+    }
+    return set(Verdict::kMissed, t_end,
+               format("reference error RMS %.3g m, peak %.3g m (limits %.3g, %.3g m)",
+                      S.rms_reference_error_m, S.max_reference_error_m, ok.tracking_rms_max_m,
+                      ok.tracking_peak_max_m));
+  }
+  // Within tolerance of the goal from sample `first` to the end.
+  std::size_t first = samples.size();
+  while (first > 0 &&
+         (samples[first - 1].p_local - result_.target_m).norm() <= ok.position_tolerance_m) {
+    --first;
+  }
+  if (first == samples.size()) {
+    return set(Verdict::kMissed, t_end,
+               format("final error %.3g m (tolerance %.3g m)", S.final_position_error_m,
+                      ok.position_tolerance_m));
+  }
+  const double t_in = samples[first].t_s;
+  if (t_end - t_in + 1e-9 < ok.settle_time_s) {
+    return set(Verdict::kMissed, t_end,
+               format("within %.3g m only for the last %.3g s (settle time %.3g s)",
+                      ok.position_tolerance_m, t_end - t_in, ok.settle_time_s));
+  }
+  samples[first].events |= kEventArrived;
+  set(tracking ? Verdict::kTracked : Verdict::kArrived, t_in,
+      format("within %.3g m from t = %.3g s, final error %.3g m", ok.position_tolerance_m, t_in,
+             S.final_position_error_m));
 }
 
 void FlightLoop::summarise_solves() {

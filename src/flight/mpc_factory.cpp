@@ -18,7 +18,9 @@ guidance::MpcPreset preset_of(const FlightConfig& c) {
                                                     : guidance::MpcPreset::kThesisTracking;
 }
 
-guidance::ReferenceTrajectory make_reference(const FlightConfig& c) {
+}  // namespace
+
+guidance::ReferenceTrajectory tracking_reference(const FlightConfig& c) {
   const ReferenceConfig& r = c.guidance.reference;
   if (r.type == "waypoints")
     return guidance::ReferenceTrajectory::waypoints(r.times_s, r.positions_m);
@@ -34,8 +36,6 @@ guidance::ReferenceTrajectory make_reference(const FlightConfig& c) {
   }
   return guidance::ReferenceTrajectory::step(c.initial.position_m, r.step_time_s, goal);
 }
-
-}  // namespace
 
 guidance::MpcGuidanceConfig mpc_guidance_config(const FlightConfig& c) {
   const MpcConfig& m = c.guidance.mpc;
@@ -92,7 +92,7 @@ guidance::MpcGuidanceConfig mpc_guidance_config(const FlightConfig& c) {
     if (!m.max_horizon) g.max_horizon = std::max(g.max_horizon, n0);
   } else {
     f.horizon = m.horizon.value_or(150);
-    g.reference = make_reference(c);
+    g.reference = tracking_reference(c);
   }
   return g;
 }

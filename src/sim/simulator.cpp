@@ -86,6 +86,8 @@ void Simulator::reset(const model::RigidBodyState& s, const model::RotorVector& 
   t0_ = t_s;
   steps_ = 0;
   a_local_.setZero();
+  touched_down_ = false;
+  impact_v_local_.setZero();
 }
 
 bool Simulator::on_ground() const noexcept { return opt_.ground_contact && x_.p_local.z() <= 0.0; }
@@ -178,7 +180,13 @@ void Simulator::integrate(const Input& u) {
     if (X_(2) < 0.0) X_(2) = 0.0;
   }
   unpack(X_);
+  touched_down_ = false;
+  impact_v_local_.setZero();
   if (opt_.ground_contact && x_.p_local.z() < 0.0) {
+    if (!contact) {
+      touched_down_ = true;
+      impact_v_local_ = x_.v_local;
+    }
     x_.p_local.z() = 0.0;
     if (x_.v_local.z() < 0.0) x_.v_local.z() = 0.0;
   }

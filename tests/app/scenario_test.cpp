@@ -248,5 +248,41 @@ TEST(Scenario, BadSensorNavigationAndFaultValuesAreNamed) {
             std::string::npos);
 }
 
+TEST(Scenario, SuccessKeys) {
+  const auto c = parse_scenario(std::string(kValid) + R"(
+[success]
+position_tolerance_m = 0.05
+settle_time_s = 2
+tracking_rms_max_m = 0.3
+tracking_peak_max_m = 1.5
+impact_speed_max_mps = 0.5
+ground_tilt_max_deg = 45
+air_tilt_max_deg = 80
+envelope_m = 30
+navigation_error_max_m = 4
+)",
+                                "test.toml");
+  EXPECT_DOUBLE_EQ(c.success.position_tolerance_m, 0.05);
+  EXPECT_DOUBLE_EQ(c.success.settle_time_s, 2.0);
+  EXPECT_DOUBLE_EQ(c.success.tracking_rms_max_m, 0.3);
+  EXPECT_DOUBLE_EQ(c.success.tracking_peak_max_m, 1.5);
+  EXPECT_DOUBLE_EQ(c.success.impact_speed_max_mps, 0.5);
+  EXPECT_DOUBLE_EQ(c.success.ground_tilt_max_deg, 45.0);
+  EXPECT_DOUBLE_EQ(c.success.air_tilt_max_deg, 80.0);
+  EXPECT_DOUBLE_EQ(c.success.envelope_m, 30.0);
+  EXPECT_DOUBLE_EQ(c.success.navigation_error_max_m, 4.0);
+  const auto d = parse_scenario(kValid, "test.toml");
+  EXPECT_DOUBLE_EQ(d.success.position_tolerance_m, 0.1);
+  EXPECT_DOUBLE_EQ(d.success.impact_speed_max_mps, 1.0);
+  EXPECT_NE(error_of(std::string(kValid) + "[success]\nimpact_speed_max_mps = 0\n")
+                .find("success.impact_speed_max_mps"),
+            std::string::npos);
+  EXPECT_NE(error_of(std::string(kValid) + "[success]\nground_tilt_max_deg = 270\n")
+                .find("success.ground_tilt_max_deg"),
+            std::string::npos);
+  EXPECT_NE(error_of(std::string(kValid) + "[success]\ntolerance = 1\n").find("success.tolerance"),
+            std::string::npos);
+}
+
 }  // namespace
 }  // namespace quadgnc::app

@@ -83,6 +83,15 @@ for k in ("p50", "p90", "p99", "max"):
     assert k in s["max_tilt_deg"] and k in s["max_rotor_force_n"] and k in s["solve_max_us"]
 assert "final position error < 0.5 m" in s["success_criterion"], s["success_criterion"]
 assert s["wall_time_s"] > 0 and s["runs_per_s"] > 0
+# Each verdict counted; a success always has a good verdict.
+v = s["verdicts"]
+assert set(v) == {"arrived", "tracked", "missed", "crashed", "diverged", "navigation_lost",
+                  "landed"}, v
+assert sum(v.values()) == s["runs"] - s["errors"], v
+for name in v:
+    assert v[name] == sum(r["verdict"] == name for r in rows), (name, v)
+assert all(r["verdict"] in ("arrived", "tracked", "landed") for r in rows if r["success"] == "1")
+assert "verdict arrived, tracked or landed" in s["success_criterion"], s["success_criterion"]
 PY
 grep -qF "success" "$tmp/t2.out" || { echo "no summary line on stdout"; fail=1; }
 

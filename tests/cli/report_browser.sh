@@ -17,6 +17,13 @@ read -r rows ex ey ez <<< "$(log_tail "$tmp/out/log.csv")"
 [ "$(field plots)" = "9" ] || fail "expected 9 figures drawn, got $(field plots)"
 close_to "$(field final)" "$ex,$ey,$ez" ||
   fail "plotted final position $(field final), log.csv ends at $ex,$ey,$ez"
+# The headline shows summary.json's verdict with its time and reason.
+want="$(/usr/bin/python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))["verdict"])' \
+  "$tmp/out/summary.json")"
+[ "$want" = arrived ] || fail "thesis-polynomial: verdict $want, expected arrived"
+[ "$(field verdict)" = "$want" ] || fail "headline verdict $(field verdict), summary.json $want"
+grep -q '<p id="verdict" class="verdict good">arrived at t = [0-9.]* s: within 0.1 m' \
+  "$tmp/dom.html" || fail "no verdict headline in the page"
 # ... and summary.json's final position agrees with the log.
 final_json="$(grep -A4 '"final_position_m"' "$tmp/out/summary.json" | tr -d ' \n')"
 grep -q '\[' <<< "$final_json" || fail "summary.json lacks final_position_m"

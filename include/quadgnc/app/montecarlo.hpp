@@ -42,9 +42,10 @@
 // nominal model (the realistic case: the vehicle is never exactly what was
 // identified). See apply_dispersion().
 //
-// Success (stated in summary.json): the flight did not diverge and raised no
-// error, its final position error is below success_final_error_m and its
-// minimum altitude is at least success_min_altitude_m.
+// Success (stated in summary.json): the flight raised no error, its verdict
+// (flight::Verdict) is arrived, tracked or landed, its final position error is
+// below success_final_error_m and its minimum altitude is at least
+// success_min_altitude_m. summary.json counts the runs of each verdict.
 #include <Eigen/Core>
 #include <cstdint>
 #include <functional>

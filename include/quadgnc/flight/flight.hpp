@@ -22,6 +22,7 @@
 // between two samples is not missed.
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -30,9 +31,43 @@
 #include "quadgnc/guidance/guidance.hpp"
 #include "quadgnc/guidance/mpc_guidance.hpp"
 #include "quadgnc/guidance/polynomial_guidance.hpp"
+#include "quadgnc/guidance/reference.hpp"
 #include "quadgnc/model/vehicle_config.hpp"
 
 namespace quadgnc::flight {
+
+/// How the flight ended (docs/outputs.md, "Verdicts"), by precedence: a
+/// crash outranks everything (a vehicle that flips and then hits the ground
+/// crashed); then the earlier of a divergence and a lost navigation; then
+/// the requested landing; then what the end of the flight shows.
+enum class Verdict { kArrived, kTracked, kMissed, kCrashed, kDiverged, kNavigationLost, kLanded };
+[[nodiscard]] const char* to_string(Verdict v) noexcept;
+/// The verdict named `name` ("arrived", "crashed", ...), if any.
+[[nodiscard]] std::optional<Verdict> verdict_from_name(std::string_view name) noexcept;
+/// Every verdict, in the order above.
+inline constexpr Verdict kAllVerdicts[] = {
+    Verdict::kArrived,  Verdict::kTracked,        Verdict::kMissed, Verdict::kCrashed,
+    Verdict::kDiverged, Verdict::kNavigationLost, Verdict::kLanded};
+
+/// What happened during a sample, as bits of SampleRecord::events (log.csv
+/// column `event`).
+enum FlightEventBit : unsigned {
+  kEventTouchdown = 1u << 0,       ///< airborne -> on the ground
+  kEventCrashed = 1u << 1,         ///< first crash
+  kEventDiverged = 1u << 2,        ///< first divergence
+  kEventNavigationLost = 1u << 3,  ///< first lost navigation
+  kEventLanded = 1u << 4,          ///< the requested landing's touchdown
+  kEventArrived = 1u << 5,         ///< within tolerance of the goal from here on
+};
+/// "touchdown;crashed" etc. ("" for none), in the bit order above.
+[[nodiscard]] std::string event_names(unsigned events);
+
+/// The first event of one kind: when and why.
+struct FlightEvent {
+  double t_s = -1.0;  ///< -1: did not happen
+  std::string reason;
+  [[nodiscard]] bool happened() const noexcept { return t_s >= 0.0; }
+};
 
 /// One row of log.csv: the state at t_k and what was commanded over [t_k, t_k+1).
 struct SampleRecord {
@@ -70,6 +105,9 @@ struct SampleRecord {
   double roll_est_deg = 0.0, pitch_est_deg = 0.0, yaw_est_deg = 0.0;  ///< thesis eq. 5.12
   double nav_position_error_m = 0.0;                                  ///< |p_est - p|
   double nav_attitude_error_deg = 0.0;  ///< rotation angle between estimated and true attitude
+  /// FlightEventBit flags of what happened in [t_k, t_k+1) (the final
+  /// sample: at t_k).
+  unsigned events = 0;
 };
 
 struct SolveTimeStats {
@@ -109,6 +147,25 @@ struct FlightSummary {
   double nav_attitude_error_rms_deg = 0.0, nav_attitude_error_max_deg = 0.0;
   int gps_rejected = 0;       ///< GPS updates rejected by the chi-square gate
   std::string status = "ok";  ///< "ok", or why the flight is not trustworthy
+
+  /// The verdict, the time of its first event (arrived: from when the
+  /// vehicle stayed within tolerance; tracked / missed: the end) and why.
+  Verdict verdict = Verdict::kMissed;
+  double verdict_time_s = 0.0;
+  std::string verdict_reason;
+  /// The first event of each failing kind (not happened: t_s = -1).
+  FlightEvent crashed, diverged, navigation_lost;
+  /// Ground contact: touchdowns after having been airborne (above 5 cm),
+  /// and the hardest one's time, speed (|v| the ground stopped) and tilt.
+  int touchdowns = 0;
+  double touchdown_time_s = -1.0;  ///< -1: never touched down
+  double touchdown_speed_mps = 0.0;
+  double touchdown_tilt_deg = 0.0;
+  double max_ground_tilt_deg = 0.0;  ///< peak tilt while on the ground
+  /// Peak distance to the tracking reference (RMS: rms_reference_error_m),
+  /// for tracking guidance; 0 otherwise.
+  double max_reference_error_m = 0.0;
+  double rms_reference_error_m = 0.0;
 };
 
 struct FlightResult {
@@ -137,6 +194,10 @@ using ProgressFn = std::function<void(double t_s, double duration_s, int solves)
 /// The position the flight is judged against: the target, else the final
 /// reference position.
 [[nodiscard]] Eigen::Vector3d goal_position(const FlightConfig& config);
+
+/// The reference a tracking flight is judged against (and flies): the
+/// config's [reference] (throws InputError for a step without a position).
+[[nodiscard]] guidance::ReferenceTrajectory tracking_reference(const FlightConfig& config);
 
 /// Flies the config closed loop. Throws InputError for a bad config.
 [[nodiscard]] FlightResult fly(const FlightConfig& config, const ProgressFn& progress = {});

@@ -40,6 +40,33 @@ struct TargetConfig {
   double departure_time_s = 0.0;         ///< hover at the start until then
   std::optional<double> arrival_time_s;  ///< fixed arrival (TBVP, polynomial)
   double yaw_rad = 0.0;
+  /// A landing: the target is on the ground (z = 0); at the first touchdown
+  /// after take-off the rotors are idled (f_min) for the rest of the flight.
+  bool land = false;
+};
+
+/// What a flight must do to succeed, and where it has failed (scenario
+/// [success]; the verdicts in flight.hpp, docs/outputs.md "Verdicts").
+struct SuccessConfig {
+  /// arrived / tracked (a step reference): within this of the goal at the
+  /// end, and for the whole last settle_time_s.
+  double position_tolerance_m = 0.1;
+  double settle_time_s = 1.0;
+  /// tracked (a moving reference: waypoints, figure8, csv): RMS and peak
+  /// distance to the reference over the samples.
+  double tracking_rms_max_m = 0.5;
+  double tracking_peak_max_m = 2.0;
+  /// crashed: a touchdown faster than this (m/s, the speed the ground
+  /// stopped), or a tilt beyond ground_tilt_max_deg while on the ground.
+  double impact_speed_max_mps = 1.0;
+  double ground_tilt_max_deg = 60.0;
+  /// diverged: a tilt beyond air_tilt_max_deg in the air, or farther than
+  /// envelope_m from the start, the goal and the reference all at once.
+  double air_tilt_max_deg = 90.0;
+  double envelope_m = 100.0;
+  /// navigation_lost (flying on the estimate): the estimate's position error
+  /// beyond this.
+  double navigation_error_max_m = 10.0;
 };
 
 /// Settings of the constrained guidance (TBVP and tracking). Unset optionals
@@ -140,6 +167,8 @@ struct FlightConfig {
   /// Scheduled partial thrust loss ([[faults.rotor]]); the controller and
   /// the allocation are not told.
   sim::RotorFaults rotor_faults;
+  /// The verdict's criteria ([success]).
+  SuccessConfig success;
 
   /// True when the guidance and the controller see the navigator's estimate.
   [[nodiscard]] bool flies_on_estimate() const;
@@ -155,6 +184,7 @@ struct FlightConfig {
   /// Sensors valid, IMU rates <= the physics rate, "estimated" only with
   /// sensors ("navigation.mode"), navigation.alignment_s in [0, 60]; rotor
   /// faults only on rotors the vehicle has ("faults.rotor.rotor").
+  /// success: every value positive and finite, tilts in (0, 180] ("success.<key>").
   void validate() const;
 
   /// The simulated vehicle: `vehicle` with model_errors applied.

@@ -11,8 +11,13 @@
 //     integrate  simulator.step(rotor commands)
 //     sense      the sensor suite samples the new true state
 //     navigate   each delivered sensor sample feeds the navigator
-//     watch      divergence, per-step peaks (tilt, thrust, rotor force)
-//   log        the record of the sample, with the acceleration flown
+//     watch      ground contact (touchdowns, crash), divergence (non-finite,
+//                tilt in the air, envelope), per-step peaks (tilt, thrust,
+//                rotor force)
+//   log        the record of the sample, with the acceleration flown; a lost
+//              navigation
+// finish() judges the flight: the verdict (flight.hpp) from the first events
+// and from the end of the flight against config.success.
 //
 // The last step() records the final state only (nothing is flown after it)
 // and returns false, as does a step on which the vehicle diverged. finish()
@@ -72,7 +77,7 @@ class FlightLoop {
   [[nodiscard]] SampleRecord observe() const;
   void guide(SampleRecord& rec);
   void fly_sample(SampleRecord& rec);
-  void log(const SampleRecord& rec);
+  void log(SampleRecord& rec);
 
   // One physics step.
   [[nodiscard]] control::ControlOutput control();
@@ -80,7 +85,10 @@ class FlightLoop {
   void integrate(const model::RotorVector& f_cmd);
   void sense();
   void navigate();
-  void watch();
+  void watch(SampleRecord& rec);
+  /// Records the first event of its kind (later ones are ignored).
+  void event(FlightEvent& first, unsigned bit, SampleRecord& rec, double t_s,
+             const std::string& reason);
 
   /// The state guidance and control act on: the truth, or the navigator's
   /// estimate when flying on it.
@@ -90,6 +98,7 @@ class FlightLoop {
   void summarise_tracking();
   void summarise_navigation();
   void summarise_solves();
+  void judge();
 
   FlightConfig config_;
   std::unique_ptr<guidance::Guidance> guidance_;
@@ -115,6 +124,13 @@ class FlightLoop {
   double sq_nav_attitude_deg2_ = 0.0;
   bool diverged_ = false;
   bool finished_ = false;
+  /// Tracking guidance: the reference the flight is judged against.
+  std::optional<guidance::ReferenceTrajectory> reference_;
+  Eigen::Vector3d start_local_ = Eigen::Vector3d::Zero();
+  double max_z_since_contact_m_ = 0.0;  ///< height reached since the last ground contact
+  double sq_reference_m2_ = 0.0;
+  FlightEvent landed_;
+  bool rotors_idle_ = false;  ///< after a requested landing's touchdown
 };
 
 }  // namespace quadgnc::flight

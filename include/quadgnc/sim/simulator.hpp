@@ -28,6 +28,10 @@
 //     F_xy = -m c v_xy (c = options.ground_damping_per_s);
 //   * attitude and rates are not constrained (a real vehicle would also be
 //     levelled by its legs; the attitude loop is responsible here).
+// A step that starts in the air and ends on the ground is a touchdown:
+// touched_down() is true after it and impact_velocity_local() holds the
+// velocity the ground stopped (before v_z was zeroed), for the caller to judge
+// the impact; neither changes the motion.
 // Disturbances (sim/disturbance.hpp) are evaluated at the RK4 stage times.
 //
 // step_wrench() integrates a given body-frame wrench (force_body_N,
@@ -99,6 +103,13 @@ class Simulator {
   [[nodiscard]] Eigen::Vector3d specific_force_body() const;
   /// True when the vehicle sits on the ground plane (z <= 0).
   [[nodiscard]] bool on_ground() const noexcept;
+  /// True when the last step started in the air and ended on the ground.
+  [[nodiscard]] bool touched_down() const noexcept { return touched_down_; }
+  /// Velocity at that touchdown, before the ground stopped it (local, m/s);
+  /// zero when the last step was no touchdown.
+  [[nodiscard]] const Eigen::Vector3d& impact_velocity_local() const noexcept {
+    return impact_v_local_;
+  }
   [[nodiscard]] const model::Allocator& allocator() const noexcept { return alloc_; }
   [[nodiscard]] const model::VehicleConfig& params() const noexcept { return params_; }
 
@@ -136,6 +147,8 @@ class Simulator {
   double t0_ = 0.0;
   long long steps_ = 0;
   Eigen::Vector3d a_local_ = Eigen::Vector3d::Zero();
+  bool touched_down_ = false;
+  Eigen::Vector3d impact_v_local_ = Eigen::Vector3d::Zero();
   // RK4 work space (fixed capacity; sized once).
   Packed X_, k1_, k2_, k3_, k4_, tmp_;
   Input input_;
