@@ -55,6 +55,10 @@ def test_run_summary_has_the_verdict(poly_run):
     s = r["summary"]
     assert s["verdict"] == "crashed", s["verdict_reason"]
     assert s["touchdown_speed_mps"] > 5 and s["verdict_time_s"] == s["touchdown_time_s"]
+    # A 1e6 N wind is rejected at load, naming the field.
+    with pytest.raises(ValueError, match="disturbances.force_local_n"):
+        quadgnc.run({"target": {"position_m": [0, 0, 10]},
+                     "disturbances": {"force_local_n": [1e6, 0, 0]}})
 
 
 def test_dict_scenario_flies_like_the_file(poly_run):

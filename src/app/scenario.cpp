@@ -214,7 +214,8 @@ void add_gust(TableReader& g, sim::Disturbances& d, bool sudden) {
   d.add_gust(gust);
 }
 
-void read_disturbances(TableReader t, sim::Disturbances& d, flight::ModelErrors& errors) {
+void read_disturbances(TableReader t, sim::Disturbances& d, flight::ModelErrors& errors,
+                       double force_max_N, double torque_max_Nm) {
   for (auto [key, value] : {std::pair{"mass_error", &errors.mass_error},
                             std::pair{"inertia_error", &errors.inertia_error}}) {
     *value = t.number(key, *value, NumberCheck::kFinite);
@@ -241,6 +242,18 @@ void read_disturbances(TableReader t, sim::Disturbances& d, flight::ModelErrors&
     if (o.duration_min_s > o.duration_max_s) {
       throw InputError("disturbances.random_gusts.duration_min_s",
                        "must not exceed duration_max_s");
+    }
+    if (o.force_max_N > force_max_N) {
+      throw InputError("disturbances.random_gusts.force_max_n",
+                       "must be at most " + std::to_string(force_max_N) +
+                           " N (10 times the vehicle's weight m g), got " +
+                           std::to_string(o.force_max_N));
+    }
+    if (o.torque_max_Nm > torque_max_Nm) {
+      throw InputError("disturbances.random_gusts.torque_max_nm",
+                       "must be at most " + std::to_string(torque_max_Nm) +
+                           " N m (10 times m g times the arm length), got " +
+                           std::to_string(o.torque_max_Nm));
     }
     d.add_random_gusts(o);
   }
@@ -516,7 +529,8 @@ flight::FlightConfig parse_scenario(std::string_view toml_text, const std::strin
   read_guidance(root.table("guidance"), c.guidance);
   read_reference(root.table("reference"), c.guidance.reference, base_dir,
                  c.guidance.bounds.position_min_m.z());
-  read_disturbances(root.table("disturbances"), c.disturbances, c.model_errors);
+  read_disturbances(root.table("disturbances"), c.disturbances, c.model_errors,
+                    c.max_plausible_force_N(), c.max_plausible_torque_Nm());
 
   read_control(root.table("control"), c.control);
   if (auto sensors = root.table("sensors"); sensors.present()) {
@@ -529,6 +543,12 @@ flight::FlightConfig parse_scenario(std::string_view toml_text, const std::strin
   {  // Checked here too, so that a bad [montecarlo] fails `run` as well.
     MonteCarloConfig unused;
     read_montecarlo(root.table("montecarlo"), unused);
+    if (unused.wind_force_max_N > c.max_plausible_force_N()) {
+      throw InputError("montecarlo.wind_force_max_n",
+                       "must be at most " + std::to_string(c.max_plausible_force_N()) +
+                           " N (10 times the vehicle's weight m g), got " +
+                           std::to_string(unused.wind_force_max_N));
+    }
   }
 
   root.finish();

@@ -68,6 +68,51 @@ std::string num(double v) {
 }
 }  // namespace
 
+double FlightConfig::max_plausible_force_N() const {
+  return kPlausibleWeights * vehicle.mass_kg * vehicle.gravity_mps2;
+}
+
+double FlightConfig::max_plausible_torque_Nm() const {
+  return max_plausible_force_N() * vehicle.arm_length_m;
+}
+
+void FlightConfig::check_plausible() const {
+  const double f_max = max_plausible_force_N();
+  const double tau_max = max_plausible_torque_Nm();
+  auto check = [&](const Eigen::Vector3d& v, double limit, const std::string& field,
+                   const char* unit, const char* what) {
+    if (v.allFinite() && v.cwiseAbs().maxCoeff() <= limit) return;
+    throw InputError(field, std::string("each component must be within +-") + num(limit) + " " +
+                                unit + " (" + what + "); got [" + num(v.x()) + ", " + num(v.y()) +
+                                ", " + num(v.z()) + "]");
+  };
+  constexpr const char* kForce = "10 times the vehicle's weight m g";
+  constexpr const char* kTorque = "10 times m g times the arm length";
+  check(disturbances.constant_force_local_N, f_max, "disturbances.force_local_n", "N", kForce);
+  check(disturbances.constant_torque_body_Nm, tau_max, "disturbances.torque_body_nm", "N m",
+        kTorque);
+  for (int i = 0; i < disturbances.gust_count(); ++i) {
+    const sim::Gust& g = disturbances.gust(i);
+    const std::string table = g.sudden ? "faults.gust" : "disturbances.gusts";
+    check(g.force_local_N, f_max, table + ".force_local_n", "N", kForce);
+    check(g.torque_body_Nm, tau_max, table + ".torque_body_nm", "N m", kTorque);
+    if (!std::isfinite(g.start_s) || g.start_s < 0.0 || !std::isfinite(g.duration_s) ||
+        !(g.duration_s > 0.0)) {
+      throw InputError(table + ".start_s", "start >= 0 and duration > 0 must be finite");
+    }
+  }
+  for (int i = 0; i < rotor_faults.count(); ++i) {
+    const sim::RotorFault& f = rotor_faults.fault(i);
+    if (!(f.efficiency >= 0.0 && f.efficiency <= 1.0)) {
+      throw InputError("faults.rotor.efficiency",
+                       "must be in [0, 1] (got " + std::to_string(f.efficiency) + ")");
+    }
+    if (!std::isfinite(f.start_s) || f.start_s < 0.0 || !(f.duration_s > 0.0)) {
+      throw InputError("faults.rotor.start_s", "start must be finite and >= 0, duration > 0");
+    }
+  }
+}
+
 void FlightConfig::validate() const {
   vehicle.validate();
   if (rotor_faults.max_rotor() >= vehicle.rotor_count) {
@@ -92,6 +137,7 @@ void FlightConfig::validate() const {
                                                       " kg) cannot hover with its rotors");
     }
   }
+  check_plausible();
   if (sensors) {
     sensors->validate();
     for (const auto& [rate, field] : {std::pair{sensors->accel.rate_hz, "sensors.accel.rate_hz"},

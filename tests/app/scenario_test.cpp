@@ -284,5 +284,28 @@ navigation_error_max_m = 4
             std::string::npos);
 }
 
+TEST(Scenario, ImplausibleDisturbancesAreRejectedWithTheRange) {
+  // 10 m g = 146.169 N for the Borea (1.49 kg); torques 10 m g r = 36.54 N m.
+  std::string e = error_of(std::string(kValid) + "[disturbances]\nforce_local_n = [1e6, 0, 0]\n");
+  EXPECT_NE(e.find("disturbances.force_local_n"), std::string::npos) << e;
+  EXPECT_NE(e.find("+-146.169 N"), std::string::npos) << e;
+  EXPECT_EQ(error_of(std::string(kValid) + "[disturbances]\nforce_local_n = [146, 0, -146]\n"), "");
+  e = error_of(std::string(kValid) + "[disturbances]\ntorque_body_nm = [0, 40, 0]\n");
+  EXPECT_NE(e.find("disturbances.torque_body_nm"), std::string::npos) << e;
+  e = error_of(std::string(kValid) +
+               "[[disturbances.gusts]]\nstart_s = 1\nforce_local_n = [0, 200, 0]\n");
+  EXPECT_NE(e.find("disturbances.gusts.force_local_n"), std::string::npos) << e;
+  e = error_of(std::string(kValid) + "[[faults.gust]]\nforce_local_n = [0, 0, -500]\n");
+  EXPECT_NE(e.find("faults.gust.force_local_n"), std::string::npos) << e;
+  e = error_of(std::string(kValid) + "[disturbances.random_gusts]\nforce_max_n = 1000\n");
+  EXPECT_NE(e.find("disturbances.random_gusts.force_max_n"), std::string::npos) << e;
+  e = error_of(std::string(kValid) + "[montecarlo]\nwind_force_max_n = 1000\n");
+  EXPECT_NE(e.find("montecarlo.wind_force_max_n"), std::string::npos) << e;
+  // The range follows the vehicle: a 15 kg vehicle may meet a 1000 N gust.
+  EXPECT_EQ(error_of(std::string(kValid) + "[vehicle]\nmass_kg = 15\nrotor_force_max_n = 90\n"
+                                           "[[faults.gust]]\nforce_local_n = [1000, 0, 0]\n"),
+            "");
+}
+
 }  // namespace
 }  // namespace quadgnc::app

@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Every verdict is reachable from a scenario in tests/scenarios/ and lands in
 # summary.json, log.csv's event column, the terminal summary and (for the
-# crash and the landing) the touchdown fields; `run --fail-on` exits 3 on a listed verdict (still
-# writing its outputs), 0 otherwise, and rejects an unknown verdict naming the
-# option.
+# crash and the landing) the touchdown fields; an implausible wind is
+# rejected at load naming the field and its range; `run --fail-on` exits 3 on
+# a listed verdict (still writing its outputs), 0 otherwise, and rejects an
+# unknown verdict naming the option.
 # Usage: bash verdicts.sh <quadgnc-binary> <repo-root>
 set -uo pipefail
 bin="$1" root="$2"
@@ -67,6 +68,14 @@ PY
 # The tip-over: on the ground, no impact.
 grep -q '"verdict_reason": "tilt [0-9.]* deg on the ground (limit 60 deg)"' \
   "$tmp/tip-over-on-ground/summary.json" || fail "tip-over reason"
+
+# Rejected at load: the field, the range.
+if "$bin" run "$sc/wind-implausible.toml" --out "$tmp/implausible" 2> "$tmp/implausible.err"; then
+  fail "a 1e6 N wind: exit 0"
+fi
+grep -q "error: disturbances.force_local_n: each component must be within +-146.169 N (10 times the vehicle's weight m g)" \
+  "$tmp/implausible.err" || fail "implausible wind message: $(cat "$tmp/implausible.err")"
+[ ! -e "$tmp/implausible/summary.json" ] || fail "a rejected scenario wrote outputs"
 
 # --fail-on.
 "$bin" run "$sc/rotor-out-hover.toml" --out "$tmp/f1" --quiet --fail-on crashed,diverged,missed \

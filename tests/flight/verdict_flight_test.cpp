@@ -129,6 +129,33 @@ TEST(Verdict, GentleDescentToTheGroundIsNoCrash) {
   EXPECT_EQ(s.verdict, Verdict::kArrived);
 }
 
+TEST(Plausibility, ForcesBeyondTenWeightsAreRejectedNamingTheField) {
+  FlightConfig c = hover_at_10m();
+  const double limit = 10.0 * c.vehicle.mass_kg * c.vehicle.gravity_mps2;
+  EXPECT_DOUBLE_EQ(c.max_plausible_force_N(), limit);
+  c.disturbances.constant_force_local_N = Eigen::Vector3d(limit, 0.0, -limit);
+  EXPECT_NO_THROW(c.validate());
+  c.disturbances.constant_force_local_N = Eigen::Vector3d(1e6, 0.0, 0.0);
+  try {
+    c.validate();
+    FAIL() << "a 1e6 N wind was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "disturbances.force_local_n");
+    EXPECT_NE(std::string(e.what()).find("146.169 N"), std::string::npos) << e.what();
+  }
+  c.disturbances.constant_force_local_N.setZero();
+  sim::Gust g;
+  g.sudden = true;
+  g.torque_body_Nm = Eigen::Vector3d(0.0, 0.0, 1.01 * c.max_plausible_torque_Nm());
+  c.disturbances.add_gust(g);
+  try {
+    c.validate();
+    FAIL() << "an implausible gust torque was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "faults.gust.torque_body_nm");
+  }
+}
+
 TEST(SuccessConfig, BadLimitsAreRejected) {
   FlightConfig c = hover_at_10m();
   c.success.position_tolerance_m = 0.0;

@@ -187,6 +187,18 @@ struct FlightConfig {
   /// success: every value positive and finite, tilts in (0, 180] ("success.<key>").
   void validate() const;
 
+  /// Plausibility of disturbances and faults (part of validate()): every
+  /// component of a disturbance force (constant, gusts, gust fronts) within
+  /// +-max_plausible_force_N(), of a torque within +-max_plausible_torque_Nm();
+  /// rotor fault efficiencies in [0, 1]. InputError names the scenario key,
+  /// e.g. "disturbances.force_local_n", with the range.
+  void check_plausible() const;
+  /// kPlausibleWeights times the nominal weight m g (N).
+  [[nodiscard]] double max_plausible_force_N() const;
+  /// max_plausible_force_N() times the arm length (N m).
+  [[nodiscard]] double max_plausible_torque_Nm() const;
+  static constexpr double kPlausibleWeights = 10.0;
+
   /// The simulated vehicle: `vehicle` with model_errors applied.
   [[nodiscard]] model::VehicleConfig true_vehicle() const;
 };
