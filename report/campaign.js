@@ -6,6 +6,14 @@
       S.runs + ' runs, seed ' + S.seed + ', ' + S.threads + ' threads, ' +
       S.wall_time_s.toFixed(1) + ' s wall. Success: ' + S.success_criterion +
       '. Green: success, red: failure.';
+  // The headline: runs per verdict (those that happened), successes first.
+  var parts = Object.keys(S.verdicts).filter(function (k) { return S.verdicts[k] > 0; })
+      .map(function (k) { return S.verdicts[k] + ' ' + k; });
+  if (S.errors > 0) parts.push(S.errors + ' error');
+  var vline = document.getElementById('verdicts');
+  vline.textContent = S.successes + ' of ' + S.runs + ' runs succeeded (' +
+      (100 * S.success_rate).toFixed(1) + ' %): ' + parts.join(', ');
+  vline.className = 'verdict ' + (S.successes === S.runs ? 'good' : 'bad');
   var tbl = document.getElementById('summary');
   ['success_rate', 'successes', 'verdicts', 'errors', 'diverged', 'runs_with_fallback',
    'final_error_m', 'max_tilt_deg', 'max_rotor_force_n', 'solve_median_us', 'solve_max_us',

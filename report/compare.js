@@ -26,7 +26,7 @@
         label.textContent = k + ' (median)';
       }
       row.insertCell().textContent = (typeof v === 'number') ? String(Math.round(v * 1e4) / 1e4)
-                                                             : JSON.stringify(v);
+          : (typeof v === 'string') ? v : JSON.stringify(v);
     });
   });
 

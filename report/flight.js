@@ -13,6 +13,45 @@
       S.verdict_reason;
   verdict.className = 'verdict ' +
       (['arrived', 'tracked', 'landed'].indexOf(S.verdict) >= 0 ? 'good' : 'bad');
+  // The headline table: the verdict first, then rounded values with units.
+  function num(v, digits, unit) {
+    return (v === null || v === undefined || !isFinite(v)) ? 'n/a'
+                                                           : Number(v).toFixed(digits) + ' ' + unit;
+  }
+  var head = [['verdict', S.verdict + ' at t = ' + num(S.verdict_time_s, 2, 's')],
+              ['why', S.verdict_reason],
+              ['final position error', num(S.final_position_error_m, 3, 'm')],
+              ['within 5 cm from', S.time_to_target_s === null ? 'never'
+                                                               : num(S.time_to_target_s, 1, 's')]];
+  if (D.method === 'tracking') {
+    head.push(['reference error RMS / peak', num(S.rms_reference_error_m, 3, 'm') + ' / ' +
+               num(S.max_reference_error_m, 3, 'm')]);
+  }
+  head.push(['peak tilt', num(S.max_tilt_deg, 1, 'deg')],
+            ['peak thrust / rotor force', num(S.max_thrust_n, 2, 'N') + ' / ' +
+             num(S.max_rotor_force_n, 2, 'N')],
+            ['min altitude', num(S.min_altitude_m, 2, 'm')]);
+  if (S.touchdown_time_s !== null) {
+    head.push(['hardest touchdown', num(S.touchdown_speed_mps, 2, 'm/s') + ', tilt ' +
+               num(S.touchdown_tilt_deg, 1, 'deg') + ' at t = ' + num(S.touchdown_time_s, 2, 's') +
+               ' (' + S.touchdowns + ' touchdown' + (S.touchdowns === 1 ? '' : 's') + ')']);
+  }
+  head.push(['bound excess (flown)', num(S.max_bound_violation, 3, '')],
+            ['saturated allocation', num(S.saturation_time_s, 2, 's')],
+            ['guidance solves', S.solve_time_us.count + ', median ' +
+             num(S.solve_time_us.median, 0, 'µs') + ', max ' + num(S.solve_time_us.max, 0, 'µs') +
+             '; ' + S.infeasible_solves + ' infeasible, ' + S.fallbacks + ' fallbacks']);
+  if (S.sensors) {
+    head.push(['navigation error RMS / peak', num(S.nav_position_error_rms_m, 3, 'm') + ' / ' +
+               num(S.nav_position_error_max_m, 3, 'm')]);
+  }
+  head.push(['status', S.status]);
+  var htbl = document.getElementById('headline');
+  head.forEach(function (kv) {
+    var row = htbl.insertRow();
+    row.insertCell().textContent = kv[0];
+    row.insertCell().textContent = kv[1];
+  });
   var tbl = document.getElementById('summary');
   Object.keys(D.summary).forEach(function (k) {
     var v = D.summary[k];

@@ -62,19 +62,20 @@ std::vector<flight::FlightConfig> compare_configs(const flight::FlightConfig& ba
 }
 
 std::string compare_table(const std::vector<CompareRow>& rows) {
-  std::string t = fmt::format("{:<11} {:>10} {:>9} {:>9} {:>9} {:>10} {:>10} {:>10} {:>9}\n",
-                              "method", "to 5 cm s", "tilt deg", "thrust N", "rotor N", "bound exc",
-                              "solve med", "solve max", "fallback");
-  t += fmt::format("{:<11} {:>10} {:>9} {:>9} {:>9} {:>10} {:>10} {:>10} {:>9}\n", "", "", "", "",
-                   "", "", "us", "us", "");
+  std::string t = fmt::format("{:<11} {:<16} {:>10} {:>9} {:>9} {:>9} {:>10} {:>10} {:>10} {:>9}\n",
+                              "method", "verdict", "to 5 cm s", "tilt deg", "thrust N", "rotor N",
+                              "bound exc", "solve med", "solve max", "fallback");
+  t += fmt::format("{:<11} {:<16} {:>10} {:>9} {:>9} {:>9} {:>10} {:>10} {:>10} {:>9}\n", "", "",
+                   "", "", "", "", "", "us", "us", "");
   for (const auto& r : rows) {
     const auto& s = r.summary;
     const std::string arrive =
         s.time_to_target_s < 0.0 ? std::string("never") : fmt::format("{:.1f}", s.time_to_target_s);
     t += fmt::format(
-        "{:<11} {:>10} {:>9.2f} {:>9.2f} {:>9.2f} {:>10.3g} {:>10.1f} {:>10.1f} {:>9}\n", r.method,
-        arrive, s.max_tilt_deg, s.max_thrust_N, s.max_rotor_force_N, s.max_bound_violation,
-        s.solve_time.median_us, s.solve_time.max_us, s.fallbacks);
+        "{:<11} {:<16} {:>10} {:>9.2f} {:>9.2f} {:>9.2f} {:>10.3g} {:>10.1f} {:>10.1f} {:>9}\n",
+        r.method, flight::to_string(s.verdict), arrive, s.max_tilt_deg, s.max_thrust_N,
+        s.max_rotor_force_N, s.max_bound_violation, s.solve_time.median_us, s.solve_time.max_us,
+        s.fallbacks);
   }
   return t;
 }
@@ -87,6 +88,9 @@ nlohmann::json compare_json(const std::string& scenario, const std::vector<Compa
     const auto& s = r.summary;
     j["methods"].push_back(
         {{"method", r.method},
+         {"verdict", flight::to_string(s.verdict)},
+         {"verdict_time_s", s.verdict_time_s},
+         {"verdict_reason", s.verdict_reason},
          {"time_to_target_s",
           s.time_to_target_s < 0.0 ? nlohmann::json(nullptr) : nlohmann::json(s.time_to_target_s)},
          {"final_position_error_m", s.final_position_error_m},

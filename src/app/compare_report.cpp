@@ -26,7 +26,9 @@ void write_compare_report(const std::string& path, const std::string& scenario,
     run["method"] = results[i].summary.method;
     data["runs"].push_back(std::move(run));
   }
-  data["metrics"] = {"time_to_target_s",
+  data["metrics"] = {"verdict",
+                     "verdict_time_s",
+                     "time_to_target_s",
                      "final_position_error_m",
                      "rms_tracking_error_m",
                      "max_tilt_deg",

@@ -11,6 +11,10 @@ require_browser
 
 "$bin" compare "$root/scenarios/thesis-polynomial.toml" --out "$tmp/out" > "$tmp/table.txt"
 render_page "$tmp/out/report.html" "$tmp"
+# The metric table and the terminal table lead with each method's verdict.
+grep -q '<td>verdict</td><td>arrived</td><td>arrived</td><td>tracked</td>' "$tmp/dom.html" ||
+  fail "compare report: no verdict row first"
+grep -q '^method      verdict ' "$tmp/table.txt" || fail "compare table: no verdict column"
 
 [ "$(field methods)" = "3" ] || fail "expected 3 methods, got $(field methods)"
 [ "$(field errors)" = "0" ] || fail "page reported $(field errors) script errors"

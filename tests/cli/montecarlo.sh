@@ -122,6 +122,10 @@ if [ -n "$browser" ]; then
     2> "$tmp/console.txt" || { echo "chromium failed"; fail=1; }
   check="$(grep -o '<pre id="check">[^<]*' "$tmp/dom.html" | sed 's/.*>//' || true)"
   [ "$check" = "runs=6 errors=0 plots=12" ] || { echo "report check: '$check'"; fail=1; }
+  # The headline: successes and runs per verdict, as in summary.json.
+  want="$(python3 -c 'import json, sys; s = json.load(open(sys.argv[1])); print("%d of %d runs succeeded" % (s["successes"], s["runs"]))' "$tmp/t1/summary.json")"
+  grep -q "<p id=\"verdicts\" class=\"verdict [a-z]*\">$want ([0-9.]* %): [0-9]* arrived" "$tmp/dom.html" ||
+    { echo "campaign headline missing: $(grep -o '<p id="verdicts"[^<]*' "$tmp/dom.html")"; fail=1; }
 elif [ "${CI:-}" = "true" ]; then
   echo "chromium is not installed"; fail=1
 fi

@@ -24,6 +24,13 @@ want="$(/usr/bin/python3 -c 'import json, sys; print(json.load(open(sys.argv[1])
 [ "$(field verdict)" = "$want" ] || fail "headline verdict $(field verdict), summary.json $want"
 grep -q '<p id="verdict" class="verdict good">arrived at t = [0-9.]* s: within 0.1 m' \
   "$tmp/dom.html" || fail "no verdict headline in the page"
+# The headline table opens with the verdict, then rounded values with units;
+# every summary.json field is still there below it.
+grep -q '<table id="headline" class="headline"><tbody><tr><td>verdict</td><td>arrived at t = [0-9.]* s</td></tr><tr><td>why</td>' \
+  "$tmp/dom.html" || fail "no headline table opening with the verdict"
+grep -q '<td>final position error</td><td>0\.[0-9][0-9][0-9] m</td>' "$tmp/dom.html" ||
+  fail "headline: final position error not rounded with its unit"
+grep -q '<td>max_bound_violation</td>' "$tmp/dom.html" || fail "the full summary table is gone"
 # ... and summary.json's final position agrees with the log.
 final_json="$(grep -A4 '"final_position_m"' "$tmp/out/summary.json" | tr -d ' \n')"
 grep -q '\[' <<< "$final_json" || fail "summary.json lacks final_position_m"
