@@ -248,5 +248,64 @@ TEST(Scenario, BadSensorNavigationAndFaultValuesAreNamed) {
             std::string::npos);
 }
 
+TEST(Scenario, SuccessKeys) {
+  const auto c = parse_scenario(std::string(kValid) + R"(
+[success]
+position_tolerance_m = 0.05
+settle_time_s = 2
+tracking_rms_max_m = 0.3
+tracking_peak_max_m = 1.5
+impact_speed_max_mps = 0.5
+ground_tilt_max_deg = 45
+air_tilt_max_deg = 80
+envelope_m = 30
+navigation_error_max_m = 4
+)",
+                                "test.toml");
+  EXPECT_DOUBLE_EQ(c.success.position_tolerance_m, 0.05);
+  EXPECT_DOUBLE_EQ(c.success.settle_time_s, 2.0);
+  EXPECT_DOUBLE_EQ(c.success.tracking_rms_max_m, 0.3);
+  EXPECT_DOUBLE_EQ(c.success.tracking_peak_max_m, 1.5);
+  EXPECT_DOUBLE_EQ(c.success.impact_speed_max_mps, 0.5);
+  EXPECT_DOUBLE_EQ(c.success.ground_tilt_max_deg, 45.0);
+  EXPECT_DOUBLE_EQ(c.success.air_tilt_max_deg, 80.0);
+  EXPECT_DOUBLE_EQ(c.success.envelope_m, 30.0);
+  EXPECT_DOUBLE_EQ(c.success.navigation_error_max_m, 4.0);
+  const auto d = parse_scenario(kValid, "test.toml");
+  EXPECT_DOUBLE_EQ(d.success.position_tolerance_m, 0.1);
+  EXPECT_DOUBLE_EQ(d.success.impact_speed_max_mps, 1.0);
+  EXPECT_NE(error_of(std::string(kValid) + "[success]\nimpact_speed_max_mps = 0\n")
+                .find("success.impact_speed_max_mps"),
+            std::string::npos);
+  EXPECT_NE(error_of(std::string(kValid) + "[success]\nground_tilt_max_deg = 270\n")
+                .find("success.ground_tilt_max_deg"),
+            std::string::npos);
+  EXPECT_NE(error_of(std::string(kValid) + "[success]\ntolerance = 1\n").find("success.tolerance"),
+            std::string::npos);
+}
+
+TEST(Scenario, ImplausibleDisturbancesAreRejectedWithTheRange) {
+  // 10 m g = 146.169 N for the Borea (1.49 kg); torques 10 m g r = 36.54 N m.
+  std::string e = error_of(std::string(kValid) + "[disturbances]\nforce_local_n = [1e6, 0, 0]\n");
+  EXPECT_NE(e.find("disturbances.force_local_n"), std::string::npos) << e;
+  EXPECT_NE(e.find("+-146.169 N"), std::string::npos) << e;
+  EXPECT_EQ(error_of(std::string(kValid) + "[disturbances]\nforce_local_n = [146, 0, -146]\n"), "");
+  e = error_of(std::string(kValid) + "[disturbances]\ntorque_body_nm = [0, 40, 0]\n");
+  EXPECT_NE(e.find("disturbances.torque_body_nm"), std::string::npos) << e;
+  e = error_of(std::string(kValid) +
+               "[[disturbances.gusts]]\nstart_s = 1\nforce_local_n = [0, 200, 0]\n");
+  EXPECT_NE(e.find("disturbances.gusts.force_local_n"), std::string::npos) << e;
+  e = error_of(std::string(kValid) + "[[faults.gust]]\nforce_local_n = [0, 0, -500]\n");
+  EXPECT_NE(e.find("faults.gust.force_local_n"), std::string::npos) << e;
+  e = error_of(std::string(kValid) + "[disturbances.random_gusts]\nforce_max_n = 1000\n");
+  EXPECT_NE(e.find("disturbances.random_gusts.force_max_n"), std::string::npos) << e;
+  e = error_of(std::string(kValid) + "[montecarlo]\nwind_force_max_n = 1000\n");
+  EXPECT_NE(e.find("montecarlo.wind_force_max_n"), std::string::npos) << e;
+  // The range follows the vehicle: a 15 kg vehicle may meet a 1000 N gust.
+  EXPECT_EQ(error_of(std::string(kValid) + "[vehicle]\nmass_kg = 15\nrotor_force_max_n = 90\n"
+                                           "[[faults.gust]]\nforce_local_n = [1000, 0, 0]\n"),
+            "");
+}
+
 }  // namespace
 }  // namespace quadgnc::app

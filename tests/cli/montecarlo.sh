@@ -83,6 +83,15 @@ for k in ("p50", "p90", "p99", "max"):
     assert k in s["max_tilt_deg"] and k in s["max_rotor_force_n"] and k in s["solve_max_us"]
 assert "final position error < 0.5 m" in s["success_criterion"], s["success_criterion"]
 assert s["wall_time_s"] > 0 and s["runs_per_s"] > 0
+# Each verdict counted; a success always has a good verdict.
+v = s["verdicts"]
+assert set(v) == {"arrived", "tracked", "missed", "crashed", "diverged", "navigation_lost",
+                  "landed"}, v
+assert sum(v.values()) == s["runs"] - s["errors"], v
+for name in v:
+    assert v[name] == sum(r["verdict"] == name for r in rows), (name, v)
+assert all(r["verdict"] in ("arrived", "tracked", "landed") for r in rows if r["success"] == "1")
+assert "verdict arrived, tracked or landed" in s["success_criterion"], s["success_criterion"]
 PY
 grep -qF "success" "$tmp/t2.out" || { echo "no summary line on stdout"; fail=1; }
 
@@ -113,6 +122,10 @@ if [ -n "$browser" ]; then
     2> "$tmp/console.txt" || { echo "chromium failed"; fail=1; }
   check="$(grep -o '<pre id="check">[^<]*' "$tmp/dom.html" | sed 's/.*>//' || true)"
   [ "$check" = "runs=6 errors=0 plots=12" ] || { echo "report check: '$check'"; fail=1; }
+  # The headline: successes and runs per verdict, as in summary.json.
+  want="$(python3 -c 'import json, sys; s = json.load(open(sys.argv[1])); print("%d of %d runs succeeded" % (s["successes"], s["runs"]))' "$tmp/t1/summary.json")"
+  grep -q "<p id=\"verdicts\" class=\"verdict [a-z]*\">$want ([0-9.]* %): [0-9]* arrived" "$tmp/dom.html" ||
+    { echo "campaign headline missing: $(grep -o '<p id="verdicts"[^<]*' "$tmp/dom.html")"; fail=1; }
 elif [ "${CI:-}" = "true" ]; then
   echo "chromium is not installed"; fail=1
 fi
