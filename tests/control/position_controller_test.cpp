@@ -1,6 +1,5 @@
 // Position controller: feed-forward on the reference, the critically damped
 // design, integral action, tilt and thrust limits, projection on the attitude.
-#include "quadgnc/control/attitude_controller.hpp"
 #include "quadgnc/control/position_controller.hpp"
 
 #include <gtest/gtest.h>
@@ -10,6 +9,7 @@
 #include <functional>
 
 #include "control_plants.hpp"
+#include "quadgnc/control/attitude_controller.hpp"
 #include "quadgnc/control/flatness.hpp"
 #include "quadgnc/error.hpp"
 #include "support/allocation_counter.hpp"

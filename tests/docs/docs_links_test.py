@@ -13,9 +13,10 @@ scripts/, python/, bench/, fuzz/, examples/, scenarios/, cmake/, CMake files,
      path) exists neither at the root nor in docs/;
   4. a section of the README is cited (`README "Outputs"`, `README, "Why
      ..."`) and no README heading contains that text;
-  5. something points at documents that users do not get: `shared/docs`,
-     `shared/seed`, `../shared`, `/work/shared`, "the formulation page", or an
-     issue of the tracker ("issue 7", "the issue's").
+  5. something points at documents that users do not get: the developers'
+     shared folder (its docs or seed, by relative or absolute path; the
+     patterns are in OUTSIDE below), "the formulation page", or an issue of
+     the tracker ("issue 7", "the issue's").
 
 Usage: docs_links_test.py [REPO_ROOT]   (default: two levels above this file)
 Needs only the Python standard library; no build.
