@@ -16,15 +16,8 @@
 #include "support/mpc_reference.hpp"
 
 namespace {
-using namespace quadgnc::test_support;  // Mpc, load, dense, expect_kkt
-using Eigen::MatrixXd;
-using Eigen::VectorXd;
-using quadgnc::opt::MpcQpConfig;
-using quadgnc::opt::MpcQpDims;
-using quadgnc::opt::MpcQpSolver;
-using quadgnc::opt::MpcQpSolverX;
-using quadgnc::opt::SolveStatus;
-constexpr double kInf = std::numeric_limits<double>::infinity();
+// Mpc, load, dense, expect_kkt, the solver types and kInf:
+using namespace quadgnc::test_support;
 
 // Solves p with the unconstrained check on and off (off: the interior-point
 // iteration from the cold point, an independent path); both must solve.

@@ -306,9 +306,11 @@ void expect_kkt(const Mpc& p, const Solver& s, double tol) {
 }
 
 // ---- random problems shared by the solver tests --------------------------------
+using quadgnc::opt::MpcQpDims;
+using quadgnc::opt::MpcQpSolver;
 using quadgnc::opt::MpcQpSolverX;
 using quadgnc::opt::SolveStatus;
-inline constexpr double kInfinity = std::numeric_limits<double>::infinity();
+inline constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // Sizes of a random problem.
 struct Size {
@@ -361,8 +363,8 @@ inline Mpc random_mpc(int N, int nx, int nu, int nt, unsigned seed, bool bounds,
     p.S.push_back(H.bottomLeftCorner(nu, nx));
     p.q.push_back(rnd(nx, 1));
     p.r.push_back(rnd(nu, 1));
-    VectorXd xl = VectorXd::Constant(nx, -kInfinity), xu = VectorXd::Constant(nx, kInfinity);
-    VectorXd ul = VectorXd::Constant(nu, -kInfinity), uu = VectorXd::Constant(nu, kInfinity);
+    VectorXd xl = VectorXd::Constant(nx, -kInf), xu = VectorXd::Constant(nx, kInf);
+    VectorXd ul = VectorXd::Constant(nu, -kInf), uu = VectorXd::Constant(nu, kInf);
     if (bounds) {
       for (int i = 0; i < nx; ++i) {
         if (ud(gen) < 0.6) xl(i) = -0.5 - ud(gen);
