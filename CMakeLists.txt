@@ -55,12 +55,13 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   target_compile_options(quadgnc_opt PRIVATE -fno-tree-loop-distribute-patterns)
 endif()
 quadgnc_layer(model    DEPS math)
+quadgnc_layer(world)
 quadgnc_layer(sim      DEPS model math)
 quadgnc_layer(control  DEPS model math)
 quadgnc_layer(nav      DEPS model math)
-quadgnc_layer(guidance DEPS opt model math)
-quadgnc_layer(flight   DEPS guidance control nav sim opt model math)
-quadgnc_layer(app      DEPS flight guidance control nav sim opt model math
+quadgnc_layer(guidance DEPS opt world model math)
+quadgnc_layer(flight   DEPS guidance control nav sim opt world model math)
+quadgnc_layer(app      DEPS flight guidance control nav sim opt world model math
                        EXTERNAL tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json fmt::fmt)
 # The flight report (src/app/report.cpp) inlines this plotly.min.js into
 # report.html at run time (scripts/install-deps.sh: npm ci in report/).

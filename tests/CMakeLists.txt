@@ -4,7 +4,7 @@ add_library(quadgnc_test_support STATIC ${support_sources})
 target_include_directories(quadgnc_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(quadgnc_test_support PUBLIC Eigen3::Eigen GTest::gtest)
 
-foreach(layer math opt model sim control nav guidance flight app)
+foreach(layer math opt model world sim control nav guidance flight app)
   quadgnc_layer_tests(${layer})
 endforeach()
 

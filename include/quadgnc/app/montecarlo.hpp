@@ -75,6 +75,9 @@ struct MonteCarloConfig {
   /// would not be reproducible from their seed. Solve times are measured and
   /// reported either way.
   bool wall_clock_budgets = false;
+  /// A scenario with [obstacles.forest]: each run draws its own forest
+  /// (seed from the run's seed); success then also needs no collision.
+  bool forest_seed = false;
   double success_final_error_m = 0.1;
   double success_min_altitude_m = 0.0;
 

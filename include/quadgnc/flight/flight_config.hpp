@@ -16,6 +16,7 @@
 #include "quadgnc/sim/disturbance.hpp"
 #include "quadgnc/sim/rotor_faults.hpp"
 #include "quadgnc/sim/sensors.hpp"
+#include "quadgnc/world/obstacle_map.hpp"
 
 namespace quadgnc::flight {
 
@@ -116,6 +117,10 @@ struct GuidanceConfig {
   guidance::PolynomialConfig polynomial;
   MpcConfig mpc;
   ReferenceConfig reference;
+  /// Least clearance the MPC keeps between the vehicle's surface (a sphere
+  /// of VehicleConfig::collision_radius_m()) and every obstacle and the
+  /// geofence ([guidance] obstacle_margin_m).
+  double obstacle_margin_m = 0.2;
 };
 
 /// Unmodelled vehicle errors (scenario keys
@@ -169,6 +174,12 @@ struct FlightConfig {
   sim::RotorFaults rotor_faults;
   /// The verdict's criteria ([success]).
   SuccessConfig success;
+  /// Keep-out zones and the keep-in zone ([[obstacles]], [obstacles.forest],
+  /// [geofence]); the forest's pillars are among obstacles.obstacles.
+  world::ObstacleMap obstacles;
+  /// The [obstacles.forest] they were drawn from (a campaign with
+  /// forest_seed = true draws a new forest per run).
+  std::optional<world::ForestConfig> forest;
 
   /// True when the guidance and the controller see the navigator's estimate.
   [[nodiscard]] bool flies_on_estimate() const;

@@ -80,12 +80,34 @@ struct MpcFormulation {
   bool soft_bounds = false;
   double soft_weight = 1e4;  ///< per unit of violation (must exceed the multipliers)
 
+  /// Linear position rows n' p_k >= b (the keep-out half-spaces of the
+  /// obstacle guidance, guidance/obstacle_rows.hpp), general rows of the QP.
+  /// Stage k (1..N) holds position_row_count[k] rows, stored at
+  /// position_rows[k * max_position_rows + i]. max_position_rows is fixed at
+  /// setup (a problem with rows is never separable); the counts may change
+  /// from solve to solve.
+  struct PositionRow {
+    Eigen::Vector3d n_local = Eigen::Vector3d::UnitX();  ///< unit normal
+    double b_m = 0.0;
+  };
+  int max_position_rows = 0;
+  std::vector<int> position_row_count;     ///< size N+1 (empty: no rows)
+  std::vector<PositionRow> position_rows;  ///< size (N+1) * max_position_rows
+  /// 0: the rows are hard. > 0: exact L1 penalty per metre of violation.
+  double position_row_weight = 0.0;
+  /// Rows at stage k (0 when there are none).
+  [[nodiscard]] int rows_at(int k) const noexcept {
+    return k < static_cast<int>(position_row_count.size()) ? position_row_count[k] : 0;
+  }
+
   static constexpr double kInf = std::numeric_limits<double>::infinity();
 
   /// Throws quadgnc::InputError naming the field ("mpc.<field>").
   void validate() const;
   /// True when cost and constraints decouple per axis (no pair term).
-  [[nodiscard]] bool separable() const noexcept { return rho == 0.0 || pairs.empty(); }
+  [[nodiscard]] bool separable() const noexcept {
+    return (rho == 0.0 || pairs.empty()) && max_position_rows == 0;
+  }
   /// Effective control horizon (P, or N when P == 0 or P > N).
   [[nodiscard]] int effective_control_horizon() const noexcept {
     return (control_horizon <= 0 || control_horizon > horizon) ? horizon : control_horizon;

@@ -39,6 +39,9 @@ struct VehicleConfig {
   Eigen::Matrix3d inertia_kgm2 = Eigen::Vector3d(17.2e-3, 18.5e-3, 26.75e-3).asDiagonal();
   double arm_length_m = 0.25;               ///< rotor radius r (frame diameter 0.5 m)
   double propeller_diameter_m = 0.254;      ///< informative (not used by the dynamics)
+  /// Radius of the sphere about the centre of mass that holds the whole
+  /// vehicle (clearance to obstacles); 0 = arm_length_m plus half a propeller.
+  double radius_m = 0.0;
   double height_m = 0.05;                   ///< informative
   int rotor_count = 4;                      ///< n, even, 4 <= n <= kMaxRotors
   double first_rotor_angle_rad = 0.0;       ///< angle of rotor 1 from body x
@@ -61,6 +64,10 @@ struct VehicleConfig {
 
   /// m g / n: the rotor force at hover.
   [[nodiscard]] double hover_rotor_force_N() const { return mass_kg * gravity_mps2 / rotor_count; }
+  /// radius_m, or arm_length_m + propeller_diameter_m / 2 when it is 0.
+  [[nodiscard]] double collision_radius_m() const {
+    return radius_m > 0.0 ? radius_m : arm_length_m + 0.5 * propeller_diameter_m;
+  }
 };
 
 /// The Borea defaults (same as a default-constructed VehicleConfig).
