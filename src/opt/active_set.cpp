@@ -47,6 +47,8 @@ void MpcQpEngine<NX, NU>::load_zero_point() {
   if (nt_ > 0) rterm_ = d_;
   bx_.D.head(ex).setZero();
   bu_.D.head(eu).setZero();
+  if (ngm_ > 0) bg_.build(0, general_size());
+  hg_on_ = false;  // the equality-constrained system carries no row terms
 }
 
 template <int NX, int NU>
@@ -76,7 +78,7 @@ bool MpcQpEngine<NX, NU>::unconstrained_optimum() {
       B.e(j) = j >= B.nh ? B.cw(j) : 0.0;
     }
   };
-  for (Boxes* B : {&bx_, &bu_}) B->l.head(B->m).setZero();
+  for (Boxes* B : {&bx_, &bu_, &bg_}) B->l.head(B->m).setZero();
   bx_.g.head(ex).setZero();
   bu_.g.head(eu).setZero();
   bool active = false;
@@ -95,7 +97,7 @@ bool MpcQpEngine<NX, NU>::unconstrained_optimum() {
   for (int pass = 0; pass <= kCheckRefinements; ++pass) {
     gradient();
     solve_newton({.terminal_to_tol = true});
-    if (!within(bx_, x_, dx_, nx_, ex) || !within(bu_, u_, du_, 0, eu)) {
+    if (!within(bx_, x_, dx_, nx_, ex) || !within(bu_, u_, du_, 0, eu) || !general_within(tol)) {
       if (pass > 0 || active || !active_set_phase()) return false;
       active = true;
       tol = kActiveRowTolShare * options_.tol_primal;
@@ -115,6 +117,10 @@ bool MpcQpEngine<NX, NU>::unconstrained_optimum() {
     take_primal_step(1.0);
     rows(bx_, x_);
     rows(bu_, u_);
+    if (bg_.m > 0) {
+      general_values(x_, u_, gv_);
+      rows(bg_, gv_);
+    }
     compute_residuals();
     if (summary_.primal_residual <= options_.tol_primal &&
         summary_.dual_residual <= options_.tol_dual)
@@ -234,7 +240,8 @@ bool MpcQpEngine<NX, NU>::active_set_phase() {
   // from the stored responses (a unit row picks one component) and its
   // Cholesky factor grows by one row per entering row.
   const int limit = std::min(options_.active_set_limit, as_cap_);
-  if (limit == 0 || bx_.m != bx_.nh || bu_.m != bu_.nh) return false;
+  // Soft rows and general rows are the iteration's.
+  if (limit == 0 || bx_.m != bx_.nh || bu_.m != bu_.nh || bg_.m > 0) return false;
   const int ex = (n_ + 1) * nx_, eu = n_ * nu_;
   const double tol = kViolationTolShare * options_.tol_primal;
   const int violated = gather_active_set_rows(tol);

@@ -26,7 +26,8 @@ void MpcQpEngine<NX, NU>::try_crossover(double alpha, Tests& t) {
   // (earlier tries misjudge rows whose multipliers still decay), and not
   // when the step has already met the gap test (the next test ends the
   // solve anyway). Never twice on the same active set.
-  if (!options_.polish || alpha < kCrossoverMinStep || summary_.polish_tries >= kCrossoverMaxTries)
+  if (!options_.polish || alpha < kCrossoverMinStep || summary_.polish_tries >= kCrossoverMaxTries ||
+      bg_.m > 0)
     return;
   const double gap_next = complementarity_sum();
   if (gap_next <= gap_bound(t) || gap_next > kCrossoverGapWindow * gap_bound(t)) return;
@@ -96,7 +97,8 @@ bool MpcQpEngine<NX, NU>::polish(double alpha) {
   // shrinks by ~ 1 / (1 + rho sigma) per solve (sigma the smallest curvature of J along the active
   // rows), so a penalty of kCrossoverPenalty times the Hessian scale meets tol_primal in one or two
   // solves.
-  if (bx_.nh != bx_.m || bu_.nh != bu_.m) return false;  // soft rows: not handled
+  // Soft rows and general rows: not handled.
+  if (bx_.nh != bx_.m || bu_.nh != bu_.m || bg_.m > 0) return false;
   const int ex = (n_ + 1) * nx_, eu = n_ * nu_;
   keep_iterate(true);
   const double rho = kCrossoverPenalty * hessian_scale_;

@@ -78,6 +78,14 @@ class MpcQpEngine {
   void set_terminal_constraint(const MatTX& C, const VecT& d);
   void set_terminal_target(const VecT& d);
   void set_objective_constant(double c);
+  // General rows (general_rows.cpp); weight == nullptr: hard rows.
+  void set_general_rows(int k, const Eigen::Ref<const Eigen::MatrixXd>& D,
+                        const Eigen::Ref<const Eigen::MatrixXd>& E,
+                        const Eigen::Ref<const Eigen::VectorXd>& lg,
+                        const Eigen::Ref<const Eigen::VectorXd>& ug,
+                        const Eigen::Ref<const Eigen::VectorXd>* weight);
+  [[nodiscard]] int general_rows(int k) const;
+  [[nodiscard]] Eigen::VectorXd general_multiplier(int k, bool lower) const;
 
   [[nodiscard]] const MpcQpSummary& summary() const noexcept { return summary_; }
   [[nodiscard]] const MpcQpDims& dims() const noexcept { return dims_; }
@@ -137,6 +145,24 @@ class MpcQpEngine {
   void q_mul(int k, const X& x, Y& y) const;
   template <bool Transposed, typename X, typename Y>
   void s_mul_add(int k, const X& x, Y& y) const;
+
+  // ---- general rows (general_rows.cpp) -----------------------------------------
+  // They are a third Boxes group, bg_, whose flat "variable" is the row value
+  // v = D_k x_k + E_k u_k (index k * ngm_ + i): its slacks, multipliers,
+  // residuals and steps are those of a box row on v, and only the map
+  // between v and (x, u) is theirs: D' and E' carry the row gradient into
+  // the stage gradient, D' S D, E' S E, E' S D (S the rows' barrier weights)
+  // into the stage Hessian of the Newton system.
+  [[nodiscard]] int general_size() const { return (n_ + 1) * ngm_; }
+  // gv_ <- the row values at (x, u) (or dgv_ at (dx, du): steps).
+  void general_values(const Eigen::VectorXd& x, const Eigen::VectorXd& u, Eigen::VectorXd& v) const;
+  // After the rows' barrier terms: gx_ += D' g, gu_ += E' g and the stage
+  // Hessians HgQ_, HgR_, HgS_ of this Newton system (hg_on_ = true).
+  void general_newton_terms();
+  // Rows' values within their bounds at x + dx, u + du (the unconstrained
+  // check), to tol.
+  [[nodiscard]] bool general_within(double tol);
+  [[nodiscard]] double general_soft_penalty() const;
 
   // ---- presolve (presolve.cpp) -----------------------------------------------
   // Reachable-box propagation: true if it proves infeasibility; with
@@ -483,6 +509,18 @@ class MpcQpEngine {
     std::array<double, kResidualHistory> rp_hist{}, rd_hist{};
   };
   Loop loop_;
+
+  // General rows (general_rows.cpp), after the members above (see there).
+  int ngm_ = 0;                                           // rows per stage at most
+  std::vector<int> ng_;                                   // rows per stage k = 0..N
+  std::vector<Eigen::Matrix<double, Eigen::Dynamic, NX>> Dg_;  // ngm_ x nx per stage
+  std::vector<Eigen::Matrix<double, Eigen::Dynamic, NU>> Eg_;  // ngm_ x nu per stage
+  Boxes bg_;                                              // over the flat row values
+  Eigen::VectorXd gv_, dgv_;                              // row values and their steps
+  std::vector<MatXX> hg_q_;                               // D' S D per stage
+  std::vector<MatUU> hg_r_;                               // E' S E
+  std::vector<MatUX> hg_s_;                               // E' S D
+  bool hg_on_ = false;  // the Newton system carries those stage Hessians
 };
 
 // y += M x (or M' x) over the stage's nonzeros when it is sparse.

@@ -200,6 +200,7 @@ const MpcQpSummary& MpcQpEngine<NX, NU>::finish(SolveStatus s) {
   summary_.solve_time_us = elapsed_us();
   bx_.scatter_multipliers(0, (n_ + 1) * nx_);
   bu_.scatter_multipliers(0, n_ * nu_);
+  if (ngm_ > 0) bg_.scatter_multipliers(0, general_size());
   const SolveStatus st = summary_.status;
   has_solution_ = summary_.IsSolutionUsable() || st == SolveStatus::kIterationLimit ||
                   st == SolveStatus::kTimeLimit;

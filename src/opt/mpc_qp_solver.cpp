@@ -83,6 +83,21 @@ void MpcQpSolver<NX, NU>::set_soft_state_weights(int k, const StateVec& weight) 
   impl_->set_soft_state_weights(k, weight);
 }
 template <int NX, int NU>
+void MpcQpSolver<NX, NU>::set_general_rows(int k, const Eigen::Ref<const Eigen::MatrixXd>& D,
+                                           const Eigen::Ref<const Eigen::MatrixXd>& E,
+                                           const Eigen::Ref<const Eigen::VectorXd>& lg,
+                                           const Eigen::Ref<const Eigen::VectorXd>& ug) {
+  impl_->set_general_rows(k, D, E, lg, ug, nullptr);
+}
+template <int NX, int NU>
+void MpcQpSolver<NX, NU>::set_general_rows(int k, const Eigen::Ref<const Eigen::MatrixXd>& D,
+                                           const Eigen::Ref<const Eigen::MatrixXd>& E,
+                                           const Eigen::Ref<const Eigen::VectorXd>& lg,
+                                           const Eigen::Ref<const Eigen::VectorXd>& ug,
+                                           const Eigen::Ref<const Eigen::VectorXd>& weight) {
+  impl_->set_general_rows(k, D, E, lg, ug, &weight);
+}
+template <int NX, int NU>
 void MpcQpSolver<NX, NU>::set_terminal_constraint(const MatTX& C, const VecT& d) {
   impl_->set_terminal_constraint(C, d);
 }
@@ -142,6 +157,18 @@ typename MpcQpSolver<NX, NU>::InputVec MpcQpSolver<NX, NU>::input_upper_multipli
 template <int NX, int NU>
 typename MpcQpSolver<NX, NU>::VecT MpcQpSolver<NX, NU>::terminal_multiplier() const {
   return impl_->terminal_multiplier();
+}
+template <int NX, int NU>
+int MpcQpSolver<NX, NU>::general_rows(int k) const {
+  return impl_->general_rows(k);
+}
+template <int NX, int NU>
+Eigen::VectorXd MpcQpSolver<NX, NU>::general_lower_multiplier(int k) const {
+  return impl_->general_multiplier(k, true);
+}
+template <int NX, int NU>
+Eigen::VectorXd MpcQpSolver<NX, NU>::general_upper_multiplier(int k) const {
+  return impl_->general_multiplier(k, false);
 }
 template <int NX, int NU>
 double MpcQpSolver<NX, NU>::objective() const {

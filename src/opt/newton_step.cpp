@@ -61,10 +61,12 @@ void MpcQpEngine<NX, NU>::barrier_terms(bool corrector, double sigma_mu) {
   };
   rows(bx_, (n_ + 1) * nx_);
   rows(bu_, n_ * nu_);
+  if (ngm_ > 0) rows(bg_, general_size());
   // Newton gradient g = H z + q_lin (of compute_residuals) + barrier part.
   const int ex = (n_ + 1) * nx_, eu = n_ * nu_;
   gx_.segment(nx_, ex - nx_) = hx_.segment(nx_, ex - nx_) + bx_.g.segment(nx_, ex - nx_);
   gu_.head(eu) = hu_.head(eu) + bu_.g.head(eu);
+  if (ngm_ > 0) general_newton_terms();
 }
 
 template <int NX, int NU>
@@ -100,13 +102,17 @@ double MpcQpEngine<NX, NU>::recover_bound_steps(bool corrector, double sigma_mu)
   };
   rows(bx_, dx_);
   rows(bu_, du_);
+  if (bg_.m > 0) {
+    general_values(dx_, du_, dgv_);
+    rows(bg_, dgv_);
+  }
   return alpha;
 }
 
 template <int NX, int NU>
 double MpcQpEngine<NX, NU>::trial_gap(double a) const {
   double s = 0.0;
-  for (const Boxes* B : {&bx_, &bu_}) {
+  for (const Boxes* B : {&bx_, &bu_, &bg_}) {
     for (int j = 0; j < B->m; ++j) s += (B->t(j) + a * B->dt(j)) * (B->l(j) + a * B->dl(j));
     for (int j = B->nh; j < B->m; ++j) s += (B->s(j) + a * B->ds(j)) * (B->e(j) + a * B->de(j));
   }
@@ -115,7 +121,7 @@ double MpcQpEngine<NX, NU>::trial_gap(double a) const {
 
 template <int NX, int NU>
 void MpcQpEngine<NX, NU>::store_affine_products() {
-  for (Boxes* B : {&bx_, &bu_}) {
+  for (Boxes* B : {&bx_, &bu_, &bg_}) {
     const int m = B->m, nh = B->nh;
     B->pt.head(m) = B->dt.head(m).cwiseProduct(B->dl.head(m));
     B->ps.segment(nh, m - nh) = B->ds.segment(nh, m - nh).cwiseProduct(B->de.segment(nh, m - nh));
@@ -124,7 +130,7 @@ void MpcQpEngine<NX, NU>::store_affine_products() {
 
 template <int NX, int NU>
 void MpcQpEngine<NX, NU>::clear_affine_products() {
-  for (Boxes* B : {&bx_, &bu_}) {
+  for (Boxes* B : {&bx_, &bu_, &bg_}) {
     B->pt.setZero();
     B->ps.setZero();
   }
@@ -142,7 +148,7 @@ void MpcQpEngine<NX, NU>::take_primal_step(double a) {
 template <int NX, int NU>
 void MpcQpEngine<NX, NU>::take_step(double a) {
   take_primal_step(a);
-  for (Boxes* B : {&bx_, &bu_}) {
+  for (Boxes* B : {&bx_, &bu_, &bg_}) {
     const int m = B->m, nh = B->nh;
     B->t.head(m) += a * B->dt.head(m);
     B->l.head(m) += a * B->dl.head(m);

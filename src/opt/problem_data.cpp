@@ -19,11 +19,13 @@ void MpcQpEngine<NX, NU>::setup(const MpcQpDims& dims, const MpcQpConfig& option
     throw InputError("MpcQpDims.nu", "must be >= 1 and equal the template size");
   if (dims.n_terminal < 0 || dims.n_terminal > dims.nx)
     throw InputError("MpcQpDims.n_terminal", "must be in [0, nx]");
+  if (dims.ng_max < 0) throw InputError("MpcQpDims.ng_max", "must be >= 0");
   dims_ = dims;
   options_ = options;
   nx_ = dims.nx;
   nu_ = dims.nu;
   nt_ = dims.n_terminal;
+  ngm_ = dims.ng_max;
   n_ = dims.horizon;
   size_data(dims.horizon);
   size_workspace(dims.horizon);
@@ -65,6 +67,9 @@ void MpcQpEngine<NX, NU>::size_data(int N) {
   x0_ = StateVec::Zero(nx_);
   C_ = MatXX::Zero(nx_, nx_);
   d_ = StateVec::Zero(nx_);
+  ng_.assign(N + 1, 0);
+  Dg_.assign(N + 1, Eigen::Matrix<double, Eigen::Dynamic, NX>::Zero(ngm_, nx_));
+  Eg_.assign(N + 1, Eigen::Matrix<double, Eigen::Dynamic, NU>::Zero(ngm_, nu_));
 }
 
 template <int NX, int NU>
@@ -131,7 +136,14 @@ void MpcQpEngine<NX, NU>::size_workspace(int N) {
   tx_ = StateVec::Zero(nx_);
   tx2_ = StateVec::Zero(nx_);
   tu_ = InputVec::Zero(nu_);
-  products_.setZero(2 * (Eigen::Index{N + 1} * nx_ + Eigen::Index{N} * nu_));
+  products_.setZero(2 * (Eigen::Index{N + 1} * (nx_ + ngm_) + Eigen::Index{N} * nu_));
+  bg_.resize((N + 1) * ngm_);
+  gv_.setZero(Eigen::Index{N + 1} * ngm_);
+  dgv_.setZero(Eigen::Index{N + 1} * ngm_);
+  hg_q_.assign(N + 1, MatXX::Zero(nx_, nx_));
+  hg_r_.assign(N + 1, MatUU::Zero(nu_, nu_));
+  hg_s_.assign(N + 1, MatUX::Zero(nu_, nx_));
+  hg_on_ = false;
 }
 
 template <int NX, int NU>
@@ -355,6 +367,12 @@ int MpcQpEngine<NX, NU>::num_constraints() const {
     m += std::isfinite(bu_.lb(i)) ? 1 : 0;
     m += std::isfinite(bu_.ub(i)) ? 1 : 0;
   }
+  for (int k = 0; k <= n_; ++k) {
+    for (int i = k * ngm_; i < k * ngm_ + ng_[k]; ++i) {
+      m += std::isfinite(bg_.lb(i)) ? 1 : 0;
+      m += std::isfinite(bg_.ub(i)) ? 1 : 0;
+    }
+  }
   return m;
 }
 
@@ -380,7 +398,7 @@ double MpcQpEngine<NX, NU>::soft_penalty() const {
       f += bx_.w(i) * (std::max(0.0, bx_.lb(i) - x_(i)) + std::max(0.0, x_(i) - bx_.ub(i)));
     }
   }
-  return f;
+  return ngm_ > 0 ? f + general_soft_penalty() : f;
 }
 
 template <int NX, int NU>

@@ -27,6 +27,10 @@ void MpcQpEngine<NX, NU>::compute_residuals() {
   };
   rows(bx_, x_, (n_ + 1) * nx_);
   rows(bu_, u_, n_ * nu_);
+  if (ngm_ > 0) {
+    general_values(x_, u_, gv_);
+    rows(bg_, gv_, general_size());
+  }
   for (int k = 0; k < n_; ++k) {
     auto r = seg_x(rdyn_, k);
     r = c_[k] - xs(k + 1);
@@ -55,6 +59,8 @@ void MpcQpEngine<NX, NU>::compute_residuals() {
       r.noalias() += C_.transpose().lazyProduct(tnu_);
     }
     r -= seg_x(bx_.g, k);
+    if (const int m = ng_[k]; m > 0)  // the general rows' net multipliers through D'
+      r.noalias() -= Dg_[k].topRows(m).transpose().lazyProduct(bg_.g.segment(k * ngm_, m));
     rd = std::max(rd, r.template lpNorm<Eigen::Infinity>());
   }
   for (int k = 0; k < n_; ++k) {
@@ -66,6 +72,8 @@ void MpcQpEngine<NX, NU>::compute_residuals() {
     r = h;
     b_tmul_add(k, pis(k + 1), r);
     r -= seg_u(bu_.g, k);
+    if (const int m = ng_[k]; m > 0)
+      r.noalias() -= Eg_[k].topRows(m).transpose().lazyProduct(bg_.g.segment(k * ngm_, m));
     rd = std::max(rd, r.template lpNorm<Eigen::Infinity>());
   }
   summary_.primal_residual = rp;
@@ -75,7 +83,7 @@ void MpcQpEngine<NX, NU>::compute_residuals() {
 template <int NX, int NU>
 double MpcQpEngine<NX, NU>::complementarity_sum() const {
   double s = 0.0;
-  for (const Boxes* B : {&bx_, &bu_}) {
+  for (const Boxes* B : {&bx_, &bu_, &bg_}) {
     for (int j = 0; j < B->m; ++j) s += B->t(j) * B->l(j);
     for (int j = B->nh; j < B->m; ++j) s += B->s(j) * B->e(j);
   }
@@ -84,7 +92,7 @@ double MpcQpEngine<NX, NU>::complementarity_sum() const {
 
 template <int NX, int NU>
 int MpcQpEngine<NX, NU>::complementarity_count() const {
-  return 2 * bx_.m - bx_.nh + 2 * bu_.m - bu_.nh;
+  return 2 * bx_.m - bx_.nh + 2 * bu_.m - bu_.nh + 2 * bg_.m - bg_.nh;
 }
 
 template <int NX, int NU>

@@ -67,6 +67,10 @@ bool MpcQpEngine<NX, NU>::factorize(bool boosted) {
   policy_.add_work(kFactorizeWork);
   P_[n_] = Q_[n_];
   P_[n_].diagonal() += seg_x(bx_.D, n_);
+  // General rows add D' S D, E' S E, E' S D to the stage Hessian
+  // (general_rows.cpp) on the stages that carry them.
+  const bool hg = hg_on_;
+  if (hg && ng_[n_] > 0) P_[n_] += hg_q_[n_];
   fold_ = 0;
   if (nt_ > 0) {
     P_[n_].noalias() += hessian_scale_ * C_.transpose().lazyProduct(C_);
@@ -96,6 +100,10 @@ bool MpcQpEngine<NX, NU>::factorize(bool boosted) {
       Ge_.noalias() += BtP_.lazyProduct(A_[k]);
     }
     Re_.diagonal() += seg_u(bu_.D, k);
+    if (hg && ng_[k] > 0) {
+      Re_ += hg_r_[k];
+      Ge_ += hg_s_[k];
+    }
     Re_.diagonal().array() +=
         boosted ? std::max(options_.regularization,
                            kBoostedInputReg * (1.0 + Re_.diagonal().cwiseAbs().maxCoeff()))
@@ -149,6 +157,7 @@ bool MpcQpEngine<NX, NU>::factorize(bool boosted) {
       }
       sub_prod_self_lower(Pk, GeT_);
       Pk.diagonal() += seg_x(bx_.D, k);
+      if (hg && ng_[k] > 0) Pk += hg_q_[k];
       // P_k is formed on its lower triangle (the one every Cholesky factor
       // reads; at a fixed size the block above the right half columns is
       // stale) and mirrored up. Rounding would leave a full A'PA + Ge'K a
@@ -352,6 +361,10 @@ double MpcQpEngine<NX, NU>::refine_newton() {
     auto e = seg_x(ex_, k);
     q_mul(k, seg_x(dx_, k), e);
     e += seg_x(bx_.D, k).cwiseProduct(seg_x(dx_, k)) + seg_x(gx_, k) - seg_x(pip_, k);
+    if (hg_on_ && ng_[k] > 0) {
+      e.noalias() += hg_q_[k].lazyProduct(seg_x(dx_, k));
+      if (k < n_) e.noalias() += hg_s_[k].transpose().lazyProduct(seg_u(du_, k));
+    }
     if (k < n_) {
       s_mul_add<true>(k, seg_u(du_, k), e);
       a_tmul_add(k, seg_x(pip_, k + 1), e);
@@ -364,6 +377,10 @@ double MpcQpEngine<NX, NU>::refine_newton() {
     auto e = seg_u(eu_, k);
     e.noalias() = R_[k].lazyProduct(seg_u(du_, k));
     e += seg_u(bu_.D, k).cwiseProduct(seg_u(du_, k)) + seg_u(gu_, k);
+    if (hg_on_ && ng_[k] > 0) {
+      e.noalias() += hg_r_[k].lazyProduct(seg_u(du_, k));
+      e.noalias() += hg_s_[k].lazyProduct(seg_x(dx_, k));
+    }
     s_mul_add<false>(k, seg_x(dx_, k), e);
     b_tmul_add(k, seg_x(pip_, k + 1), e);
     err = std::max(err, e.template lpNorm<Eigen::Infinity>());

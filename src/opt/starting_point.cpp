@@ -26,6 +26,10 @@ void MpcQpEngine<NX, NU>::shift_iterate(int warm_shift) {
       seg_x(pi_, k) = seg_x(pi_, src);
       seg_x(bx_.ll, k) = seg_x(bx_.ll, src);
       seg_x(bx_.lu, k) = seg_x(bx_.lu, src);
+      if (ngm_ > 0) {  // the general rows' multipliers by stage (their rows may differ)
+        bg_.ll.segment(k * ngm_, ngm_) = bg_.ll.segment(src * ngm_, ngm_);
+        bg_.lu.segment(k * ngm_, ngm_) = bg_.lu.segment(src * ngm_, ngm_);
+      }
     }
     if (k < n_) {
       const int su = std::min(k + warm_shift, pn - 1);
@@ -100,6 +104,11 @@ void MpcQpEngine<NX, NU>::initialize(int warm_shift) {
   const double floor = warm ? options_.warm_floor : options_.initial_slack;
   init_rows(bx_, x_, warm, floor);
   init_rows(bu_, u_, warm, floor);
+  if (ngm_ > 0) {
+    bg_.build(0, general_size());
+    general_values(x_, u_, gv_);
+    init_rows(bg_, gv_, warm, floor);
+  }
   summary_.warm_started = warm;
 }
 
@@ -132,7 +141,7 @@ void MpcQpEngine<NX, NU>::newton_initial_point() {
   const bool warm = summary_.warm_started;
   const double fl = warm ? options_.warm_floor : options_.projection_floor;
   const StartShift shift = warm || !options_.scaled_start ? StartShift{} : start_shift();
-  for (Boxes* B : {&bx_, &bu_}) {
+  for (Boxes* B : {&bx_, &bu_, &bg_}) {
     for (int j = 0; j < B->nh; ++j) {
       B->t(j) = std::max({B->t(j) + B->dt(j), slack_floor(fl, B->wd(j)), shift.slack});
       B->l(j) = std::max({B->l(j) + B->dl(j), fl, shift.multiplier});
@@ -149,15 +158,15 @@ void MpcQpEngine<NX, NU>::center_rows() {
   // t l ~ 1 while most rows carry products of 10-100, and the first steps
   // would be cut short by them. A median rather than a mean: the mean is
   // dominated by the widest rows.
-  const int nrows = bx_.nh + bu_.nh;
+  const int nrows = bx_.nh + bu_.nh + bg_.nh;
   if (nrows == 0) return;
   double* pr = products_.data();
   int c = 0;
-  for (const Boxes* B : {&bx_, &bu_})
+  for (const Boxes* B : {&bx_, &bu_, &bg_})
     for (int j = 0; j < B->nh; ++j) pr[c++] = B->t(j) * B->l(j);
   std::nth_element(pr, pr + nrows / 2, pr + nrows);
   const double mu_med = pr[nrows / 2];
-  for (Boxes* B : {&bx_, &bu_})
+  for (Boxes* B : {&bx_, &bu_, &bg_})
     for (int j = 0; j < B->nh; ++j)
       if (B->t(j) * B->l(j) < mu_med) B->l(j) = mu_med / B->t(j);
 }
@@ -180,7 +189,7 @@ void MpcQpEngine<NX, NU>::center_rows() {
 template <int NX, int NU>
 typename MpcQpEngine<NX, NU>::StartShift MpcQpEngine<NX, NU>::start_shift() const {
   double slack_violation = 0.0, multiplier_violation = 0.0, widths = 0.0;
-  for (const Boxes* B : {&bx_, &bu_}) {
+  for (const Boxes* B : {&bx_, &bu_, &bg_}) {
     for (int j = 0; j < B->nh; ++j) {
       const double v = -(B->t(j) + B->dt(j));
       slack_violation = std::max(slack_violation, v);

@@ -59,6 +59,7 @@ typename MpcQpEngine<NX, NU>::Stop MpcQpEngine<NX, NU>::check_termination(int it
   if (nt_ > 0) ymax = std::max(ymax, tnu_.template lpNorm<Eigen::Infinity>());
   if (bx_.m > 0) ymax = std::max(ymax, bx_.l.head(bx_.m).template lpNorm<Eigen::Infinity>());
   if (bu_.m > 0) ymax = std::max(ymax, bu_.l.head(bu_.m).template lpNorm<Eigen::Infinity>());
+  if (bg_.m > 0) ymax = std::max(ymax, bg_.l.head(bg_.m).template lpNorm<Eigen::Infinity>());
   auto& rp_hist = loop_.rp_hist;
   auto& rd_hist = loop_.rd_hist;
   rp_hist[it % kResidualHistory] = summary_.primal_residual;

@@ -30,6 +30,20 @@ struct Mpc {
   std::vector<VectorXd> c, q, r, xlb, xub, ulb, uub, w;
   MatrixXd C;
   VectorXd d, x0;
+  // General rows lg <= Dg x_k + Eg u_k <= ug per stage k = 0..N (all empty:
+  // none; a stage without rows has Dg[k].rows() == 0), soft weight wg (0 hard).
+  std::vector<MatrixXd> Dg, Eg;
+  std::vector<VectorXd> lg, ug, wg;
+  // The trajectory that make_feasible() made feasible.
+  std::vector<VectorXd> xf, uf;
+  [[nodiscard]] int ng_max() const {
+    int m = 0;
+    for (const MatrixXd& D : Dg) m = std::max(m, static_cast<int>(D.rows()));
+    return m;
+  }
+  [[nodiscard]] int rows_at(int k) const {
+    return Dg.empty() ? 0 : static_cast<int>(Dg[k].rows());
+  }
 };
 
 // The data that the equality-constrained factorisation depends on (the
@@ -42,9 +56,17 @@ void set_data(const Mpc& p, Solver& s) {
 }
 
 template <class Solver>
+void set_general(const Mpc& p, Solver& s) {
+  if (p.Dg.empty()) return;
+  for (int k = 0; k <= p.N; ++k) s.set_general_rows(k, p.Dg[k], p.Eg[k], p.lg[k], p.ug[k], p.wg[k]);
+}
+
+template <class Solver>
 void load(const Mpc& p, Solver& s, const MpcQpConfig& opt = {}) {
-  s.setup({.horizon = p.N, .nx = p.nx, .nu = p.nu, .n_terminal = p.nt}, opt);
+  s.setup({.horizon = p.N, .nx = p.nx, .nu = p.nu, .n_terminal = p.nt, .ng_max = p.ng_max()},
+          opt);
   set_data(p, s);
+  set_general(p, s);
   for (int k = 0; k < p.N; ++k) s.set_input_bounds(k, p.ulb[k], p.uub[k]);
   for (int k = 0; k <= p.N; ++k) {
     s.set_state_bounds(k, p.xlb[k], p.xub[k]);
@@ -70,7 +92,13 @@ inline int xi(const Mpc& p, int k) { return k * (p.nx + p.nu) - p.nx; }  // k >=
 inline DenseQp dense(const Mpc& p) {
   const int nz = p.N * (p.nx + p.nu);
   const int ns = p.N * p.nx;  // soft slack per state row and side
-  const int n = nz + 2 * ns;
+  // One more slack per finite side of a soft general row.
+  int ngs = 0;
+  for (int k = 0; k <= p.N; ++k)
+    for (int i = 0; i < p.rows_at(k); ++i)
+      if (p.wg[k](i) > 0.0)
+        ngs += (std::isfinite(p.lg[k](i)) ? 1 : 0) + (std::isfinite(p.ug[k](i)) ? 1 : 0);
+  const int n = nz + 2 * ns + ngs;
   DenseQp d;
   d.H = MatrixXd::Zero(n, n);
   d.g = VectorXd::Zero(n);
@@ -145,6 +173,36 @@ inline DenseQp dense(const Mpc& p) {
         }
       }
     }
+  // General rows: sign (D x_k + E u_k) <= sign bound (+ slack), x_0 data.
+  int next_slack = nz + 2 * ns;
+  for (int k = 0; k <= p.N; ++k) {
+    for (int i = 0; i < p.rows_at(k); ++i) {
+      VectorXd a = VectorXd::Zero(n);
+      double c0 = 0.0;
+      if (k == 0) {
+        c0 = p.Dg[k].row(i).dot(p.x0);
+      } else {
+        a.segment(xi(p, k), p.nx) = p.Dg[k].row(i).transpose();
+      }
+      if (k < p.N && p.Eg[k].size() > 0) a.segment(ui(p, k), p.nu) = p.Eg[k].row(i).transpose();
+      const bool soft = p.wg[k](i) > 0.0;
+      for (int side = 0; side < 2; ++side) {
+        const double bound = side == 0 ? p.lg[k](i) : p.ug[k](i);
+        if (!std::isfinite(bound)) continue;
+        const double sign = side == 0 ? -1.0 : 1.0;
+        VectorXd gr = sign * a;
+        if (soft) {
+          gr(next_slack) = -1.0;
+          d.g(next_slack) = p.wg[k](i);
+          VectorXd pos = VectorXd::Zero(n);
+          pos(next_slack) = -1.0;
+          rows.emplace_back(pos, 0.0);
+          ++next_slack;
+        }
+        rows.emplace_back(gr, sign * (bound - c0));
+      }
+    }
+  }
   d.G = MatrixXd::Zero(static_cast<int>(rows.size()), n);
   d.h = VectorXd::Zero(static_cast<int>(rows.size()));
   for (int i = 0; i < static_cast<int>(rows.size()); ++i) {
@@ -213,6 +271,12 @@ double objective_of(const Mpc& p, const Solver& s) {
     if (k >= 1)
       for (int i = 0; i < p.nx; ++i)
         f += p.w[k](i) * (std::max(0.0, p.xlb[k](i) - x(i)) + std::max(0.0, x(i) - p.xub[k](i)));
+    for (int i = 0; i < p.rows_at(k); ++i) {
+      if (!(p.wg[k](i) > 0.0)) continue;
+      double v = p.Dg[k].row(i).dot(x);
+      if (k < p.N && p.Eg[k].size() > 0) v += p.Eg[k].row(i).dot(VectorXd(s.input(k)));
+      f += p.wg[k](i) * (std::max(0.0, p.lg[k](i) - v) + std::max(0.0, v - p.ug[k](i)));
+    }
   }
   return f;
 }
@@ -232,8 +296,11 @@ KktResiduals kkt_residuals(const Mpc& p, const Solver& s) {
     const VectorXd x = s.state(k), u = s.input(k), xn = s.state(k + 1);
     prim = std::max(prim, (p.A[k] * x + p.B[k] * u + p.c[k] - xn).lpNorm<Eigen::Infinity>());
     const VectorXd ll = s.input_lower_multiplier(k), lu = s.input_upper_multiplier(k);
-    const VectorXd gu = p.R[k] * u + p.S[k] * x + p.r[k] +
-                        p.B[k].transpose() * VectorXd(s.costate(k + 1)) - ll + lu;
+    VectorXd gu = p.R[k] * u + p.S[k] * x + p.r[k] +
+                  p.B[k].transpose() * VectorXd(s.costate(k + 1)) - ll + lu;
+    if (p.rows_at(k) > 0 && p.Eg[k].size() > 0)
+      gu -= p.Eg[k].transpose() *
+            (s.general_lower_multiplier(k) - s.general_upper_multiplier(k));
     stat = std::max(stat, gu.lpNorm<Eigen::Infinity>());
     for (int i = 0; i < p.nu; ++i) {
       dual = std::min({dual, ll(i), lu(i)});
@@ -261,6 +328,9 @@ KktResiduals kkt_residuals(const Mpc& p, const Solver& s) {
     } else if (p.nt > 0) {
       gx += p.C.transpose() * VectorXd(s.terminal_multiplier());
     }
+    if (p.rows_at(k) > 0)
+      gx -= p.Dg[k].transpose() *
+            (s.general_lower_multiplier(k) - s.general_upper_multiplier(k));
     stat = std::max(stat, gx.lpNorm<Eigen::Infinity>());
     for (int i = 0; i < p.nx; ++i) {
       dual = std::min({dual, ll(i), lu(i)});
@@ -289,6 +359,32 @@ KktResiduals kkt_residuals(const Mpc& p, const Solver& s) {
   }
   if (p.nt > 0)
     prim = std::max(prim, (p.C * VectorXd(s.state(p.N)) - p.d).lpNorm<Eigen::Infinity>());
+  // General rows: feasibility (hard), multiplier signs and bounds (soft:
+  // in [0, w]), complementarity as for the soft state rows.
+  for (int k = 0; k <= p.N; ++k) {
+    const int m = p.rows_at(k);
+    if (m == 0) continue;
+    const VectorXd ll = s.general_lower_multiplier(k), lu = s.general_upper_multiplier(k);
+    for (int i = 0; i < m; ++i) {
+      double v = p.Dg[k].row(i).dot(VectorXd(s.state(k)));
+      if (k < p.N && p.Eg[k].size() > 0) v += p.Eg[k].row(i).dot(VectorXd(s.input(k)));
+      const double w = p.wg[k](i);
+      const bool soft = w > 0.0;
+      dual = std::min({dual, ll(i), lu(i)});
+      if (soft) dual = std::min({dual, w - ll(i), w - lu(i)});
+      for (int side = 0; side < 2; ++side) {
+        const double bound = side == 0 ? p.lg[k](i) : p.ug[k](i);
+        const double l = side == 0 ? ll(i) : lu(i);
+        if (!std::isfinite(bound)) {
+          EXPECT_EQ(l, 0.0);
+          continue;
+        }
+        const double slack = side == 0 ? v - bound : bound - v;
+        if (!soft) prim = std::max(prim, -slack);
+        comp = std::max(comp, slack >= 0.0 ? l * slack : (w - l) * -slack);
+      }
+    }
+  }
   return {.stationarity = stat, .primal = prim, .dual = dual, .complementarity = comp};
 }
 
@@ -321,8 +417,11 @@ struct Size {
 // trajectory and puts the terminal target at its end point: p is feasible.
 inline void make_feasible(Mpc& p, const std::vector<VectorXd>& u) {
   VectorXd x = p.x0;
+  p.uf = u;
+  p.xf.assign(1, x);
   for (int k = 0; k < p.N; ++k) {
     x = p.A[k] * x + p.B[k] * u[k] + p.c[k];
+    p.xf.push_back(x);
     for (int i = 0; i < p.nx; ++i) {
       if (p.w[k + 1](i) > 0.0) continue;  // soft rows may stay violated
       p.xlb[k + 1](i) = std::min(p.xlb[k + 1](i), x(i) - 0.05);
@@ -397,6 +496,46 @@ inline Mpc random_mpc(int N, int nx, int nu, int nt, unsigned seed, bool bounds,
   }
   make_feasible(p, u);
   return p;
+}
+
+// Adds `rows` random general rows per stage (k = 0..N, none on stage 0 when
+// x0_rows is false) around the feasible trajectory of make_feasible(): each
+// side finite with probability 0.7 at 0.02-0.5 from the row's value there
+// (so p stays feasible and several rows bind), soft with probability
+// soft_share (weight 0.5-1.5). E is empty on a random third of the stages.
+inline void add_general_rows(Mpc& p, int rows, unsigned seed, double soft_share = 0.0) {
+  std::mt19937 gen(seed);
+  std::normal_distribution<double> nd(0.0, 1.0);
+  std::uniform_real_distribution<double> ud(0.0, 1.0);
+  p.Dg.assign(p.N + 1, MatrixXd());
+  p.Eg.assign(p.N + 1, MatrixXd());
+  p.lg.assign(p.N + 1, VectorXd());
+  p.ug.assign(p.N + 1, VectorXd());
+  p.wg.assign(p.N + 1, VectorXd());
+  for (int k = 0; k <= p.N; ++k) {
+    const int m = (k % 3 == 2) ? rows / 2 : rows;  // the count varies per stage
+    MatrixXd D(m, p.nx), E(m, p.nu);
+    for (int i = 0; i < m; ++i) {
+      for (int j = 0; j < p.nx; ++j) D(i, j) = nd(gen);
+      for (int j = 0; j < p.nu; ++j) E(i, j) = nd(gen);
+    }
+    const bool with_e = k < p.N && ud(gen) < 0.67;
+    if (!with_e) E.resize(0, 0);
+    VectorXd v = D * p.xf[k];
+    if (with_e) v += E * p.uf[k];
+    VectorXd lo = VectorXd::Constant(m, -kInf), hi = VectorXd::Constant(m, kInf),
+             w = VectorXd::Zero(m);
+    for (int i = 0; i < m; ++i) {
+      if (ud(gen) < 0.7) lo(i) = v(i) - 0.02 - 0.48 * ud(gen);
+      if (ud(gen) < 0.7) hi(i) = v(i) + 0.02 + 0.48 * ud(gen);
+      if (ud(gen) < soft_share) w(i) = 0.5 + ud(gen);
+    }
+    p.Dg[k] = D;
+    p.Eg[k] = E;
+    p.lg[k] = lo;
+    p.ug[k] = hi;
+    p.wg[k] = w;
+  }
 }
 
 // The problem of random_mpc(bounds = false) with finite bounds around its own

@@ -12,6 +12,8 @@
 //              ulb_k <= u_k <= uub_k                              k = 0..N-1
 //              xlb_k <= x_k <= xub_k  (hard rows)                 k = 1..N
 //              C x_N = d                                          (n_t rows, optional)
+//              lg_k <= D_k x_k + E_k u_k <= ug_k  (general rows)  k = 0..N
+//                (at most ng_max rows per stage, hard or soft; E_N unused)
 //
 // Convention: the objective carries the factor 1/2 on the quadratic terms
 // (Summary::objective is exactly the expression above, soft penalties
@@ -23,6 +25,12 @@
 // than eliminating it.
 // Soft rows replace the hard state box by the exact L1 penalty with weight
 // w_k(i) >= 0 per unit of violation (exact when w exceeds the multiplier).
+// General rows (HPIPM's C, D, lg, ug) may be soft the same way, with a
+// weight per row; their number per stage may change from solve to solve up
+// to MpcQpDims::ng_max, without a new setup. A problem with general rows in
+// its active horizon skips the active-set phase and the crossover (both
+// work on box rows): it is solved by the interior-point iteration, or by the
+// unconstrained check when its optimum meets every row.
 //
 // Method (docs/solver.md gives the whole of it and the reasons): a
 // primal-dual interior point (Mehrotra 1992 predictor-corrector) on the slack
@@ -201,6 +209,7 @@ struct MpcQpDims {
   int nx = 0;          ///< state size (must equal the template NX if fixed).
   int nu = 0;          ///< input size (must equal the template NU if fixed).
   int n_terminal = 0;  ///< rows of the terminal equality C x_N = d (0..nx).
+  int ng_max = 0;      ///< general rows lg <= D x + E u <= ug per stage, at most.
 };
 
 /// Riccati-based interior-point solver. NX, NU are compile-time sizes or
@@ -252,6 +261,21 @@ class MpcQpSolver {
   void set_input_bounds_all(const InputVec& lb, const InputVec& ub);
   /// Soft (L1) state rows at stage k: weight(i) > 0 makes row i soft, 0 hard.
   void set_soft_state_weights(int k, const StateVec& weight);
+  /// General rows of stage k (0..N): lg <= D x_k + E u_k <= ug, D.rows()
+  /// rows (0..ng_max; 0 removes them), bounds may be infinite (lg <= ug).
+  /// E may be empty (0 x 0: no input term); it is unused at the last active
+  /// stage. weight (optional, per row): > 0 makes the row soft (exact L1
+  /// penalty per unit of violation), 0 hard. Column-major D, E (MatrixXd,
+  /// or fixed columns) are read in place: no allocation.
+  void set_general_rows(int k, const Eigen::Ref<const Eigen::MatrixXd>& D,
+                        const Eigen::Ref<const Eigen::MatrixXd>& E,
+                        const Eigen::Ref<const Eigen::VectorXd>& lg,
+                        const Eigen::Ref<const Eigen::VectorXd>& ug);
+  void set_general_rows(int k, const Eigen::Ref<const Eigen::MatrixXd>& D,
+                        const Eigen::Ref<const Eigen::MatrixXd>& E,
+                        const Eigen::Ref<const Eigen::VectorXd>& lg,
+                        const Eigen::Ref<const Eigen::VectorXd>& ug,
+                        const Eigen::Ref<const Eigen::VectorXd>& weight);
   void set_terminal_constraint(const MatTX& C, const VecT& d);
   void set_terminal_target(const VecT& d);
   /// Constant added to the objective (0 after setup): the terms of the
@@ -280,11 +304,16 @@ class MpcQpSolver {
   [[nodiscard]] InputVec input_lower_multiplier(int k) const;
   [[nodiscard]] InputVec input_upper_multiplier(int k) const;
   [[nodiscard]] VecT terminal_multiplier() const;
+  /// General rows at stage k and the multipliers of their lower / upper
+  /// sides (>= 0, one per row; these accessors allocate).
+  [[nodiscard]] int general_rows(int k) const;
+  [[nodiscard]] Eigen::VectorXd general_lower_multiplier(int k) const;
+  [[nodiscard]] Eigen::VectorXd general_upper_multiplier(int k) const;
   /// Objective of the header's convention at the current iterate, plus the
   /// objective constant.
   [[nodiscard]] double objective() const;
-  /// Number of decision variables (N nu + N nx) and of finite bound rows plus
-  /// terminal rows of the active horizon.
+  /// Number of decision variables (N nu + N nx) and of finite bound rows,
+  /// general row sides and terminal rows of the active horizon.
   [[nodiscard]] int num_variables() const noexcept;
   [[nodiscard]] int num_constraints() const;
 
