@@ -73,6 +73,29 @@ void MpcFormulation::validate() const {
   check_refs(pref_m, horizon + 1, "pref_m");
   check_refs(vref_mps, horizon + 1, "vref_mps");
   check_refs(aref_mps2, horizon, "aref_mps2");
+  validate_position_rows();
+}
+
+void MpcFormulation::validate_position_rows() const {
+  if (max_position_rows < 0) throw InputError("mpc.max_position_rows", "must be >= 0");
+  if (!(std::isfinite(position_row_weight) && position_row_weight >= 0.0))
+    throw InputError("mpc.position_row_weight", "must be finite and >= 0");
+  if (position_row_count.empty()) return;
+  if (static_cast<int>(position_row_count.size()) < horizon + 1)
+    throw InputError("mpc.position_row_count", "needs horizon + 1 entries");
+  if (static_cast<int>(position_rows.size()) < (horizon + 1) * max_position_rows)
+    throw InputError("mpc.position_rows", "needs (horizon + 1) * max_position_rows entries");
+  for (int k = 0; k <= horizon; ++k) {
+    const int m = position_row_count[k];
+    if (m < 0 || m > max_position_rows)
+      throw InputError("mpc.position_row_count", "must be in [0, max_position_rows]");
+    for (int i = 0; i < m; ++i) {
+      const PositionRow& r = position_rows[k * max_position_rows + i];
+      if (!r.n_local.allFinite() || !std::isfinite(r.b_m) ||
+          std::abs(r.n_local.norm() - 1.0) > 1e-6)
+        throw InputError("mpc.position_rows", "normals must be finite unit vectors, b finite");
+    }
+  }
 }
 
 const char* ToString(MpcPreset preset) noexcept {
@@ -169,6 +192,13 @@ double formulation_violation(const MpcFormulation& f, const std::vector<Vector3d
       box(v[k], f.v_min_mps, f.v_max_mps);
     }
   }
+  if (f.position_row_weight == 0.0) {
+    for (int k = 1; k <= f.horizon; ++k)
+      for (int i = 0; i < f.rows_at(k); ++i) {
+        const auto& r = f.position_rows[k * f.max_position_rows + i];
+        viol = std::max(viol, r.b_m - r.n_local.dot(p[k]));
+      }
+  }
   if (f.terminal) {
     viol = std::max({viol, (p[f.horizon] - f.p_target_m).cwiseAbs().maxCoeff(),
                      v[f.horizon].cwiseAbs().maxCoeff(), a[f.horizon - 1].cwiseAbs().maxCoeff()});
@@ -188,6 +218,11 @@ struct MpcGuidanceSolver::Impl {
   double rho = -1, gamma = -1, gamma_a = -1, gamma_da = -1;
   bool soft = false;
   std::vector<std::pair<int, int>> pairs;
+  // General rows of the position rows (coupled solver): one row per
+  // half-space, D = [n' 0 0], no input term.
+  Eigen::Matrix<double, Eigen::Dynamic, 9> row_D;
+  Eigen::VectorXd row_lo, row_hi, row_w;
+  Eigen::MatrixXd no_E;
 };
 
 MpcGuidanceSolver::MpcGuidanceSolver() : impl_(std::make_unique<Impl>()) {}
@@ -206,8 +241,17 @@ void MpcGuidanceSolver::setup(const MpcFormulation& f, const opt::MpcQpConfig& o
     for (auto& s : impl_->axis)
       s.setup({.horizon = f.horizon, .nx = 3, .nu = 1, .n_terminal = f.terminal ? 3 : 0}, options);
   } else {
-    impl_->coupled.setup({.horizon = f.horizon, .nx = 9, .nu = 3, .n_terminal = f.terminal ? 9 : 0},
+    const int ng = f.max_position_rows;
+    impl_->coupled.setup({.horizon = f.horizon,
+                          .nx = 9,
+                          .nu = 3,
+                          .n_terminal = f.terminal ? 9 : 0,
+                          .ng_max = ng},
                          options);
+    impl_->row_D.setZero(ng, 9);
+    impl_->row_lo.setZero(ng);
+    impl_->row_hi.setConstant(ng, MpcFormulation::kInf);
+    impl_->row_w.setZero(ng);
   }
   summary_ = opt::MpcQpSummary{};
 }
@@ -335,10 +379,28 @@ void MpcGuidanceSolver::load(const MpcFormulation& f) {
     V9 x0;
     x0 << f.p0_m, f.v0_mps, f.a_prev_mps2;
     s.set_initial_state(x0);
+    if (f.max_position_rows > 0) load_position_rows(f);
   }
   m.Ts = T, m.P = P, m.N = N, m.rho = f.rho, m.gamma = f.gamma, m.gamma_a = f.gamma_a;
   m.gamma_da = f.gamma_da, m.soft = f.soft_bounds;
   if (cost_changed) m.pairs = f.pairs;  // capacity reserved at setup
+}
+
+void MpcGuidanceSolver::load_position_rows(const MpcFormulation& f) {
+  // Row i of stage k: n_i' p_k >= b_i on the position block of x_k.
+  Impl& m = *impl_;
+  const int ng = f.max_position_rows;
+  for (int k = 0; k <= horizon_; ++k) {
+    const int rows = k <= f.horizon ? f.rows_at(k) : 0;
+    for (int i = 0; i < rows; ++i) {
+      const MpcFormulation::PositionRow& r = f.position_rows[k * ng + i];
+      m.row_D.row(i).head<3>() = r.n_local.transpose();
+      m.row_lo(i) = r.b_m;
+      m.row_w(i) = f.position_row_weight;
+    }
+    m.coupled.set_general_rows(k, m.row_D.topRows(rows), m.no_E, m.row_lo.head(rows),
+                               m.row_hi.head(rows), m.row_w.head(rows));
+  }
 }
 
 const opt::MpcQpSummary& MpcGuidanceSolver::solve(const MpcFormulation& f, bool warm) {
@@ -347,6 +409,8 @@ const opt::MpcQpSummary& MpcGuidanceSolver::solve(const MpcFormulation& f, bool 
     throw InputError("mpc.horizon", "must be in [1, setup horizon]");
   if (f.separable() != separable_ || f.terminal != impl_->terminal)
     throw InputError("mpc", "structure (separable / terminal) differs from setup");
+  if (f.max_position_rows != impl_->row_lo.size())
+    throw InputError("mpc.max_position_rows", "differs from setup");
   load(f);
   const int shift = warm ? 1 : -1;
   if (separable_) {

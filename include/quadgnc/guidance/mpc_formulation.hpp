@@ -104,6 +104,8 @@ struct MpcFormulation {
 
   /// Throws quadgnc::InputError naming the field ("mpc.<field>").
   void validate() const;
+  /// The position rows' part of validate().
+  void validate_position_rows() const;
   /// True when cost and constraints decouple per axis (no pair term).
   [[nodiscard]] bool separable() const noexcept {
     return (rho == 0.0 || pairs.empty()) && max_position_rows == 0;
@@ -185,6 +187,7 @@ class MpcGuidanceSolver {
 
  private:
   void load(const MpcFormulation& f);
+  void load_position_rows(const MpcFormulation& f);
   struct Impl;
   std::unique_ptr<Impl> impl_;
   opt::MpcQpSummary summary_;
