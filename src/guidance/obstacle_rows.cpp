@@ -29,26 +29,30 @@ struct Closest {
   double t = 0.0;  // a + t (b - a)
 };
 
-// The point of segment a..b nearest to the obstacle. The signed distance of
-// a convex set is convex along a line, so the discrete minimiser on a grid
-// of spacing h is within h of the true one: start from the ends and the
-// midpoint and halve the spacing around the best point.
-Closest closest_on_segment(const world::Obstacle& obstacle, const Vector3d& a, const Vector3d& b,
-                           int steps) {
-  const Vector3d ab = b - a;
+// The point of segment a..b nearest to the obstacle, in two steps: the best
+// of the ends and the midpoint (the candidates are ranked by it), then
+// refine() halves the spacing around it. The signed distance of a convex set
+// is convex along a line, so the discrete minimiser on a grid of spacing h
+// is within h of the true one.
+Closest coarse_closest(const world::Obstacle& obstacle, const Vector3d& a, const Vector3d& b) {
   Closest best{world::signed_distance(obstacle, a), 0.0};
-  if (ab.squaredNorm() == 0.0) return best;
+  if (a == b) return best;
   for (const double t : {0.5, 1.0}) {
-    const double d = world::signed_distance(obstacle, a + t * ab);
+    const double d = world::signed_distance(obstacle, a + t * (b - a));
     if (d < best.distance_m) best = {d, t};
   }
+  return best;
+}
+Closest refine(const world::Obstacle& obstacle, const Vector3d& a, const Vector3d& b, Closest best,
+               int steps) {
+  if (a == b) return best;
   double h = 0.5;
   for (int s = 0; s < steps; ++s) {
     h *= 0.5;
     const double centre = best.t;
     for (const double t : {centre - h, centre + h}) {
       if (t < 0.0 || t > 1.0) continue;
-      const double d = world::signed_distance(obstacle, a + t * ab);
+      const double d = world::signed_distance(obstacle, a + t * (b - a));
       if (d < best.distance_m) best = {d, t};
     }
   }
@@ -56,8 +60,7 @@ Closest closest_on_segment(const world::Obstacle& obstacle, const Vector3d& a, c
 }
 
 struct Candidate {
-  double distance_m;
-  double t;
+  Closest closest;
   int index;
 };
 }  // namespace
@@ -168,21 +171,23 @@ int ObstacleRows::build(const std::vector<Vector3d>& p_lin_m, int n, MpcFormulat
     int m = 0;
     for (int i = 0; i < n_obstacles; ++i) {
       if (box_distance(seg_lo, seg_hi, bounds_[i].lo, bounds_[i].hi) >= limit) continue;
-      const Closest c = closest_on_segment(obstacles_[i], a, b, config_.closest_point_steps);
+      const Closest c = coarse_closest(obstacles_[i], a, b);
       if (!(c.distance_m < limit)) continue;
-      if (m == K && !(c.distance_m < best[m - 1].distance_m)) continue;
+      if (m == K && !(c.distance_m < best[m - 1].closest.distance_m)) continue;
       int j = (m < K) ? m++ : m - 1;
-      while (j > 0 && c.distance_m < best[j - 1].distance_m) {
+      while (j > 0 && c.distance_m < best[j - 1].closest.distance_m) {
         best[j] = best[j - 1];
         --j;
       }
-      best[j] = {c.distance_m, c.t, i};
+      best[j] = {c, i};
     }
 
     for (int j = 0; j < m; ++j) {
-      const Vector3d point = a + best[j].t * (b - a);
+      const world::Obstacle& obstacle = obstacles_[best[j].index];
+      const Closest c = refine(obstacle, a, b, best[j].closest, config_.closest_point_steps);
+      const Vector3d point = a + c.t * (b - a);
       const world::HalfSpace hs =
-          world::separating_half_space(obstacles_[best[j].index], point, config_.clearance_m);
+          world::separating_half_space(obstacle, point, config_.clearance_m);
       if (k >= 1) add_row(k, hs, best[j].index);
       add_row(k + 1, hs, best[j].index);
     }

@@ -1,12 +1,13 @@
 #pragma once
-// Keep-out zones as linear position rows of the guidance QP, by successive
-// convexification with separating half-spaces (docs/guidance-formulation.md,
-// issue 24 item 3).
+// Keep-out zones as linear position rows of the guidance QP
+// (MpcFormulation::position_rows), by successive convexification with
+// separating half-spaces.
 //
 // Given a linearisation trajectory p_lin[0..n] (the previous plan shifted by
 // one sample, or seed_from_route() for the first solve), every segment
 // p_lin[k] -> p_lin[k+1] (k = 0..n-1) takes up to K obstacles nearest to it
-// (world::signed_distance at the segment's closest point; ties by index).
+// (ranked by the least world::signed_distance of its ends and midpoint, ties
+// by index), and finds the segment's point closest to each.
 // Each one becomes the separating half-space of world::separating_half_space
 // at that closest point, moved out by the clearance:
 //   n' p >= b,   |n| = 1,   every point of it at least clearance_m from the obstacle,
@@ -60,9 +61,9 @@ struct ObstacleRowsConfig {
   /// An obstacle is a candidate for a segment when its distance to the
   /// segment is below near_m + the segment's length.
   double near_m = 3.0;
-  /// Bisection steps of the segment's point closest to an obstacle after the
-  /// ends and the midpoint (the distance is convex along the segment): the
-  /// point is found to 2^-(steps+1) of the segment length.
+  /// Steps refining the segment's point closest to a selected obstacle after
+  /// the ends and the midpoint (the distance is convex along the segment):
+  /// the point is found to 2^-(steps+1) of the segment length.
   int closest_point_steps = 6;
 };
 
