@@ -72,6 +72,13 @@ guidance::MpcGuidanceConfig mpc_guidance_config(const FlightConfig& c) {
   g.warm_start = m.warm_start;
   g.update_budget_us = m.update_budget_us;
   g.yaw_rad = c.target.yaw_rad;
+  // Obstacles: clearance from the vehicle's surface (docs/obstacles.md).
+  g.obstacles = c.obstacles;
+  const double radius = c.vehicle.collision_radius_m();
+  g.obstacle_clearance_m = radius + c.guidance.obstacle_margin_m;
+  g.plan_clearance_min_m = radius + 0.5 * c.guidance.obstacle_margin_m;
+  g.start_m = c.initial.position_m;
+  g.route.z_min_m = std::isfinite(b.position_min_m.z()) ? b.position_min_m.z() : 0.0;
   if (tbvp) {
     g.target_m = c.target.position_m;
     g.departure_time_s = c.target.departure_time_s;

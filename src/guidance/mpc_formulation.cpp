@@ -403,7 +403,8 @@ void MpcGuidanceSolver::load_position_rows(const MpcFormulation& f) {
   }
 }
 
-const opt::MpcQpSummary& MpcGuidanceSolver::solve(const MpcFormulation& f, bool warm) {
+const opt::MpcQpSummary& MpcGuidanceSolver::solve(const MpcFormulation& f, bool warm,
+                                                  int warm_shift) {
   if (!impl_ || horizon_ == 0) throw InputError("MpcGuidanceSolver", "setup() has not been called");
   if (f.horizon < 1 || f.horizon > horizon_)
     throw InputError("mpc.horizon", "must be in [1, setup horizon]");
@@ -412,7 +413,7 @@ const opt::MpcQpSummary& MpcGuidanceSolver::solve(const MpcFormulation& f, bool 
   if (f.max_position_rows != impl_->row_lo.size())
     throw InputError("mpc.max_position_rows", "differs from setup");
   load(f);
-  const int shift = warm ? 1 : -1;
+  const int shift = warm ? std::max(0, warm_shift) : -1;
   if (separable_) {
     summary_ = opt::MpcQpSummary{};
     summary_.status = opt::SolveStatus::kSolved;

@@ -52,19 +52,50 @@ MpcGuidance::MpcGuidance(const MpcGuidanceConfig& config)
   f_.pref_m.assign(static_cast<std::size_t>(f_.horizon) + 1, Eigen::Vector3d::Zero());
   f_.vref_mps.assign(static_cast<std::size_t>(f_.horizon) + 1, Eigen::Vector3d::Zero());
   f_.aref_mps2.assign(static_cast<std::size_t>(f_.horizon), Eigen::Vector3d::Zero());
+  setup_obstacles();
   f_.validate();
   solver_.setup(f_, config_.solver);
   plan_a_.assign(static_cast<std::size_t>(f_.horizon), Eigen::Vector3d::Zero());
   plan_a_.clear();
 }
 
+void MpcGuidance::setup_obstacles() {
+  obstacles_on_ = !config_.obstacles.empty();
+  if (!obstacles_on_) return;
+  const double c = config_.obstacle_clearance_m;
+  if (!(std::isfinite(c) && c > 0.0))
+    throw InputError("guidance.obstacle_margin_m", "clearance must be positive and finite");
+  if (!(config_.plan_clearance_min_m <= c)) {
+    throw InputError("guidance.plan_clearance_min_m", "must not exceed the clearance");
+  }
+  if (config_.max_successions < 0 || config_.max_successions > 10)
+    throw InputError("guidance.max_successions", "must be in [0, 10]");
+  rows_.setup(config_.obstacles,
+              {.clearance_m = c, .max_obstacles_per_segment = config_.obstacles_per_segment},
+              f_.horizon);
+  rows_.size(f_, f_.horizon);
+  // The geofence ceiling is a box bound on the planned height.
+  if (config_.obstacles.geofence.z_max_m < world::kInf)
+    f_.p_max_m.z() = std::min(f_.p_max_m.z(), config_.obstacles.geofence.z_max_m - c);
+  const auto n = static_cast<std::size_t>(f_.horizon) + 1;
+  p_lin_.assign(n, Eigen::Vector3d::Zero());
+  plan_p_.assign(n, Eigen::Vector3d::Zero());
+  trial_p_.assign(n, Eigen::Vector3d::Zero());
+  if (config_.mode == MpcGuidanceConfig::Mode::kTbvp) {
+    // The global step, once, before the flight (it may take milliseconds).
+    world::RouteConfig rc = config_.route;
+    rc.clearance_m = c;
+    route_ = world::plan_route(config_.obstacles, config_.start_m, config_.target_m, rc);
+  }
+}
+
 std::string_view MpcGuidance::method() const noexcept {
   return config_.mode == MpcGuidanceConfig::Mode::kTbvp ? "tbvp" : "tracking";
 }
 
-bool MpcGuidance::solve_once(int horizon, bool warm, GuidanceStep& step) {
+bool MpcGuidance::solve_once(int horizon, bool warm, GuidanceStep& step, int warm_shift) {
   f_.horizon = horizon;
-  const opt::MpcQpSummary& s = solver_.solve(f_, warm && have_solution_);
+  const opt::MpcQpSummary& s = solver_.solve(f_, warm && have_solution_, warm_shift);
   step.solved = true;
   step.horizon = horizon;
   step.iterations += s.iterations;
@@ -90,6 +121,79 @@ bool MpcGuidance::solve_once(int horizon, bool warm, GuidanceStep& step) {
   return have_solution_;
 }
 
+bool MpcGuidance::plan(int horizon, bool warm, const GuidanceInput& in, GuidanceStep& step) {
+  return obstacles_on_ ? plan_with_obstacles(horizon, warm, in, step)
+                       : solve_once(horizon, warm, step);
+}
+
+bool MpcGuidance::linearisation(int horizon, const GuidanceInput& in) {
+  const auto at = [](std::vector<Eigen::Vector3d>& v, int k) -> Eigen::Vector3d& {
+    return v[static_cast<std::size_t>(k)];
+  };
+  if (plan_n_ > 0) {
+    // The plan being flown, from the next sample on (plan_index_ samples of
+    // it have been flown since it was made), its end repeated.
+    for (int k = 0; k <= horizon; ++k) at(p_lin_, k) = at(plan_p_, std::min(plan_index_ + 1 + k, plan_n_));
+    at(p_lin_, 0) = in.p_local;
+    return true;
+  }
+  if (config_.mode == MpcGuidanceConfig::Mode::kTracking) {
+    for (int k = 0; k <= horizon; ++k) at(p_lin_, k) = in.p_local;
+    return true;
+  }
+  // TBVP: along the route, from where the vehicle is (it hovered at the
+  // route's start until departure; after a fallback it is elsewhere and the
+  // route is searched again).
+  if (route_.found && (route_.points_m.front() - in.p_local).norm() > config_.obstacle_clearance_m) {
+    world::RouteConfig rc = config_.route;
+    rc.clearance_m = config_.obstacle_clearance_m;
+    route_ = world::plan_route(config_.obstacles, in.p_local, config_.target_m, rc);
+  }
+  if (!route_.found) return false;
+  route_.points_m.front() = in.p_local;
+  seed_from_route(route_, horizon, f_.Ts_s, p_lin_);
+  p_lin_.resize(plan_p_.size());  // within its capacity: no allocation
+  return true;
+}
+
+void MpcGuidance::store_planned_positions(int horizon) {
+  for (int k = 0; k <= horizon; ++k) trial_p_[static_cast<std::size_t>(k)] = solver_.position(k);
+}
+
+bool MpcGuidance::plan_with_obstacles(int horizon, bool warm, const GuidanceInput& in,
+                                      GuidanceStep& step) {
+  obstacle_failure_ = "";
+  if (!linearisation(horizon, in)) {
+    obstacle_failure_ = "no_route";
+    return false;
+  }
+  int rows = 0;
+  for (int succession = 0;; ++succession) {
+    rows_.build(p_lin_, horizon, f_);
+    rows = 0;
+    for (int k = 0; k <= horizon; ++k) rows += f_.rows_at(k);
+    // A succession re-solves the same sample: warm from its own last
+    // solution, unshifted.
+    const bool ok = succession == 0 ? solve_once(horizon, warm, step)
+                                    : solve_once(horizon, true, step, 0);
+    if (!ok) return false;
+    store_planned_positions(horizon);
+    if (succession >= config_.max_successions ||
+        deviation(trial_p_, p_lin_, horizon) <= config_.succession_tolerance_m)
+      break;
+    std::copy(trial_p_.begin(), trial_p_.begin() + horizon + 1, p_lin_.begin());
+  }
+  // Every obstacle, not only those in the rows: the plan's samples and chords.
+  if (plan_clearance(config_.obstacles, trial_p_, horizon) < config_.plan_clearance_min_m) {
+    obstacle_failure_ = "plan_in_obstacle";
+    return false;
+  }
+  step.obstacle_rows = rows;
+  std::copy(trial_p_.begin(), trial_p_.begin() + horizon + 1, plan_p_.begin());
+  plan_n_ = horizon;
+  return true;
+}
+
 void MpcGuidance::keep_plan() {
   solver_.accelerations(plan_a_);
   plan_index_ = 0;
@@ -98,7 +202,7 @@ void MpcGuidance::keep_plan() {
 bool MpcGuidance::solve_tbvp(const GuidanceInput& in, GuidanceStep& step) {
   const int n = static_cast<int>(std::lround((arrival_s_ - in.t_s) / f_.Ts_s));
   if (n < 1) return false;
-  if (solve_once(n, config_.warm_start, step)) {
+  if (plan(n, config_.warm_start, in, step)) {
     step.status = GuidanceStatus::kPlanned;
     return true;
   }
@@ -107,7 +211,7 @@ bool MpcGuidance::solve_tbvp(const GuidanceInput& in, GuidanceStep& step) {
   for (int grown = n + config_.horizon_growth; grown <= config_.max_horizon;
        grown += config_.horizon_growth) {
     if (config_.update_budget_us > 0.0 && step.solve_time_us > config_.update_budget_us) break;
-    if (solve_once(grown, false, step)) {
+    if (plan(grown, false, in, step)) {
       arrival_s_ = in.t_s + grown * f_.Ts_s;
       step.status = GuidanceStatus::kHorizonGrown;
       return true;
@@ -130,7 +234,7 @@ bool MpcGuidance::solve_tracking(const GuidanceInput& in, GuidanceStep& step) {
     }
   }
   f_.t0_s = in.t_s;
-  if (!solve_once(n, config_.warm_start, step)) return false;
+  if (!plan(n, config_.warm_start, in, step)) return false;
   step.status = GuidanceStatus::kPlanned;
   return true;
 }
@@ -152,6 +256,7 @@ void MpcGuidance::fall_back(const GuidanceInput& in, GuidanceStep& step) {
   step.fallback_action = "brake_to_hover";
   plan_a_.clear();
   plan_index_ = 0;
+  plan_n_ = 0;
   braking_ = true;
 }
 
@@ -208,9 +313,10 @@ GuidanceStep MpcGuidance::update(const GuidanceInput& in) {
       step.status = GuidanceStatus::kPlannedInaccurate;
     }
   } else {
-    step.fallback_reason = step.infeasible ? std::string_view("infeasible")
-                           : step.solved   ? std::string_view(opt::ToString(step.solver_status))
-                                           : std::string_view("no_stage_left");
+    step.fallback_reason = !obstacle_failure_.empty() ? obstacle_failure_
+                           : step.infeasible          ? std::string_view("infeasible")
+                           : step.solved ? std::string_view(opt::ToString(step.solver_status))
+                                         : std::string_view("no_stage_left");
     fall_back(in, step);
   }
   step.a_cmd_local = a_k_;

@@ -160,7 +160,9 @@ class MpcGuidanceSolver {
   /// Loads f (horizon <= setup horizon, same structure as at setup) and
   /// solves it; warm: start from the previous solution shifted by one stage.
   /// Allocates nothing. The status of a separable problem is the worst axis'.
-  const opt::MpcQpSummary& solve(const MpcFormulation& f, bool warm = false);
+  /// warm_shift: the stages the warm start shifts by (1 in receding
+  /// horizon, 0 to re-solve the same sample with new rows).
+  const opt::MpcQpSummary& solve(const MpcFormulation& f, bool warm = false, int warm_shift = 1);
 
   [[nodiscard]] const opt::MpcQpSummary& summary() const noexcept { return summary_; }
   /// a_k, k = 0..N-1 of the last solve.

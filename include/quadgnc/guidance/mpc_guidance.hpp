@@ -30,6 +30,21 @@
 // +-da_max), clamped to the acceleration envelope, k_v = 1/s; the vehicle
 // comes to rest within the guidance's own rate and acceleration bounds.
 //
+// Obstacles (docs/obstacles.md). With a non-empty obstacle map, every solve
+// carries the keep-out zones as separating half-spaces on the planned
+// positions (guidance/obstacle_rows.hpp), linearised about the previous plan
+// shifted by one sample. The first TBVP linearisation follows a route
+// (world::plan_route, computed once at construction from start_m to the
+// target, the global step that picks the side of every obstacle); tracking
+// starts from the current position held over the horizon. When the plan
+// moved more than succession_tolerance_m from its linearisation, the rows
+// are rebuilt about it and the sample solved again (at most max_successions
+// more solves). A plan is flown only if its samples and the chords between
+// them keep plan_clearance_min_m from every obstacle (all of them, not only
+// those in its rows); else the fallback flies, with the reason
+// "plan_in_obstacle". No route at all (a window smaller than the vehicle):
+// the vehicle hovers where it is, reason "no_route".
+//
 // Between samples the reference is the planner's own zero-order-hold model
 // from the state the plan started from: p(t) = p_k + v_k tau + a_0 tau^2/2,
 // v(t) = v_k + a_0 tau, a = a_0 (tau = t - t_k).
@@ -38,7 +53,9 @@
 
 #include "quadgnc/guidance/guidance.hpp"
 #include "quadgnc/guidance/mpc_formulation.hpp"
+#include "quadgnc/guidance/obstacle_rows.hpp"
 #include "quadgnc/guidance/reference.hpp"
+#include "quadgnc/world/obstacle_map.hpp"
 
 namespace quadgnc::guidance {
 
@@ -77,6 +94,22 @@ struct MpcGuidanceConfig {
   /// TBVP: stop growing the horizon once the solves of one update have taken
   /// this long (us; 0 = no budget): the sample is only Ts long.
   double update_budget_us = 50000.0;
+
+  // Obstacles (empty map: none; see the header comment).
+  world::ObstacleMap obstacles;
+  /// Least distance of the planned positions from every obstacle (vehicle
+  /// collision radius plus margin).
+  double obstacle_clearance_m = 0.577;
+  /// A plan whose samples or chords come closer than this is not flown
+  /// (vehicle radius plus half the margin; <= obstacle_clearance_m).
+  double plan_clearance_min_m = 0.477;
+  int obstacles_per_segment = 4;  ///< K of guidance/obstacle_rows.hpp
+  int max_successions = 2;        ///< extra solves per sample
+  double succession_tolerance_m = 0.3;
+  /// TBVP: where the route starts (the scenario's initial position).
+  Eigen::Vector3d start_m = Eigen::Vector3d::Zero();
+  /// The route search (its clearance_m is obstacle_clearance_m).
+  world::RouteConfig route;
 };
 
 class MpcGuidance final : public Guidance {
@@ -94,11 +127,25 @@ class MpcGuidance final : public Guidance {
   [[nodiscard]] const MpcGuidanceSolver& solver() const noexcept { return solver_; }
   /// Current TBVP arrival time (grows with the horizon).
   [[nodiscard]] double arrival_time_s() const noexcept { return arrival_s_; }
+  /// Obstacles: the route of the first linearisation (TBVP), and the
+  /// planned positions p_0..p_N of the last flown plan.
+  [[nodiscard]] const world::Route& route() const noexcept { return route_; }
+  [[nodiscard]] const std::vector<Eigen::Vector3d>& planned_positions() const noexcept {
+    return plan_p_;
+  }
 
  private:
+  void setup_obstacles();
   bool solve_tbvp(const GuidanceInput& in, GuidanceStep& step);
   bool solve_tracking(const GuidanceInput& in, GuidanceStep& step);
-  bool solve_once(int horizon, bool warm, GuidanceStep& step);
+  bool solve_once(int horizon, bool warm, GuidanceStep& step, int warm_shift = 1);
+  // solve_once, or with obstacles the successions about the linearisation.
+  bool plan(int horizon, bool warm, const GuidanceInput& in, GuidanceStep& step);
+  bool plan_with_obstacles(int horizon, bool warm, const GuidanceInput& in, GuidanceStep& step);
+  // p_lin_[0..horizon]: the previous plan shifted, or the route / the held
+  // position when there is none. False: no route.
+  bool linearisation(int horizon, const GuidanceInput& in);
+  void store_planned_positions(int horizon);
   void fall_back(const GuidanceInput& in, GuidanceStep& step);
   void keep_plan();
 
@@ -118,6 +165,13 @@ class MpcGuidance final : public Guidance {
   bool braking_ = false;  ///< flying the brake-to-hover fallback
   Eigen::Vector3d hold_m_ = Eigen::Vector3d::Zero();
   bool hold_set_ = false;
+  // Obstacles.
+  bool obstacles_on_ = false;
+  ObstacleRows rows_;
+  world::Route route_;
+  std::vector<Eigen::Vector3d> p_lin_, plan_p_, trial_p_;
+  int plan_n_ = 0;  ///< stages of plan_p_ (0: no plan)
+  std::string_view obstacle_failure_;  ///< why the last plan() failed with obstacles
 };
 
 }  // namespace quadgnc::guidance
