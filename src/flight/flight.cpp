@@ -24,6 +24,8 @@ const char* to_string(Verdict v) noexcept {
       return "navigation_lost";
     case Verdict::kLanded:
       return "landed";
+    case Verdict::kCollided:
+      return "collided";
   }
   return "unknown";
 }
@@ -39,7 +41,8 @@ std::string event_names(unsigned events) {
   static constexpr std::pair<unsigned, const char*> kNames[] = {
       {kEventTouchdown, "touchdown"}, {kEventCrashed, "crashed"},
       {kEventDiverged, "diverged"},   {kEventNavigationLost, "navigation_lost"},
-      {kEventLanded, "landed"},       {kEventArrived, "arrived"}};
+      {kEventLanded, "landed"},       {kEventArrived, "arrived"},
+      {kEventCollision, "collision"}, {kEventGeofence, "geofence"}};
   std::string out;
   for (const auto& [bit, name] : kNames) {
     if (!(events & bit)) continue;

@@ -1,6 +1,7 @@
 #include "quadgnc/flight/flight_loop.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
@@ -168,6 +169,13 @@ FlightLoop::FlightLoop(const FlightConfig& config)
   S.min_altitude_m = sim_.state().p_local.z();
   result_.samples.reserve(static_cast<std::size_t>(n_samples_) + 1);
   solve_times_us_.reserve(static_cast<std::size_t>(n_samples_) + 1);
+  guidance_times_us_.reserve(static_cast<std::size_t>(n_samples_) + 1);
+  p_prev_local_ = sim_.state().p_local;
+  watch_clearance_ = !config_.obstacles.empty();
+  if (watch_clearance_) {
+    obstacles_only_.obstacles = config_.obstacles.obstacles;
+    body_radius_m_ = config_.true_vehicle().collision_radius_m();
+  }
 }
 
 /// Sensors and navigation: a stationary alignment on the pad before t = 0
@@ -191,6 +199,7 @@ void FlightLoop::start_navigation(const model::RigidBodyState& x0) {
 bool FlightLoop::step() {
   if (finished_) return false;
   SampleRecord rec = observe();
+  watch_obstacles(rec);
   guide(rec);
   const bool final_sample = k_ == n_samples_;
   if (final_sample) {
@@ -257,7 +266,11 @@ SampleRecord FlightLoop::observe() const {
 /// the solver's outcome into the record and the summary's counters.
 void FlightLoop::guide(SampleRecord& rec) {
   const guidance::GuidanceInput in{estimate(), rec.t_s, a_cmd_prev_local_};
+  const auto wall_start = std::chrono::steady_clock::now();
   const guidance::GuidanceStep plan = guidance_->update(in);
+  rec.guidance_time_us =
+      std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - wall_start)
+          .count();
   const model::ReferenceSample ref0 = guidance_->reference_at(rec.t_s);
   rec.p_ref_local = ref0.p_local;
   rec.v_ref_local = ref0.v_local;
@@ -276,9 +289,14 @@ void FlightLoop::guide(SampleRecord& rec) {
   rec.infeasible = plan.infeasible;
   rec.fallback_reason = plan.fallback_reason;
   rec.fallback_action = plan.fallback_action;
+  rec.obstacle_rows = plan.obstacle_rows;
 
   auto& S = result_.summary;
-  if (plan.solved) solve_times_us_.push_back(plan.solve_time_us);
+  S.obstacle_rows_max = std::max(S.obstacle_rows_max, plan.obstacle_rows);
+  if (plan.solved) {
+    solve_times_us_.push_back(plan.solve_time_us);
+    guidance_times_us_.push_back(rec.guidance_time_us);
+  }
   if (plan.infeasible) ++S.infeasible_solves;
   if (plan.retried) ++S.solver_retries;
   if (plan.status == guidance::GuidanceStatus::kFallback) ++S.fallbacks;
@@ -441,6 +459,47 @@ void FlightLoop::watch(SampleRecord& rec) {
   S.max_thrust_N = std::max(S.max_thrust_N, f.sum());
   S.max_rotor_force_N = std::max(S.max_rotor_force_N, f.maxCoeff());
   S.min_altitude_m = std::min(S.min_altitude_m, x.p_local.z());
+  watch_obstacles(rec);
+}
+
+/// Path length; the clearance of the true vehicle to the obstacles and to
+/// the geofence, each entry into contact (a collision), the first contact
+/// with an obstacle and the first breach of the geofence.
+void FlightLoop::watch_obstacles(SampleRecord& rec) {
+  const Eigen::Vector3d& p = sim_.state().p_local;
+  auto& S = result_.summary;
+  S.path_length_m += (p - p_prev_local_).norm();
+  p_prev_local_ = p;
+  if (!watch_clearance_) return;
+  const double t = sim_.time_s();
+  int nearest = -1;
+  const double obstacle_clearance =
+      obstacles_only_.obstacles.empty()
+          ? std::numeric_limits<double>::infinity()
+          : world::clearance(obstacles_only_, p, body_radius_m_, &nearest);
+  const double fence_clearance =
+      world::geofence_distance(config_.obstacles.geofence, p) - body_radius_m_;
+  const double c = std::min(obstacle_clearance, fence_clearance);
+  rec.clearance_m = std::min(rec.clearance_m, c);
+  S.min_clearance_m = std::min(S.min_clearance_m, c);
+  S.geofence_violation_m = std::max(S.geofence_violation_m, -fence_clearance);
+  const bool contact = c < 0.0;
+  if (contact && !in_contact_) {
+    ++S.collisions;
+    if (S.collision_time_s < 0.0) S.collision_time_s = t;
+  }
+  in_contact_ = contact;
+  if (obstacle_clearance < 0.0 && nearest >= 0) {
+    const world::Obstacle& o = obstacles_only_.obstacles[static_cast<std::size_t>(nearest)];
+    event(S.collided, kEventCollision, rec, t,
+          format("contact with %s (%s) at (%.3g, %.3g, %.3g) m", o.label.c_str(),
+                 world::to_string(o.shape), p.x(), p.y(), p.z()));
+  }
+  if (fence_clearance < 0.0) {
+    event(S.geofence_breached, kEventGeofence, rec, t,
+          format("outside the geofence by %.3g m at (%.3g, %.3g, %.3g) m", -fence_clearance, p.x(),
+                 p.y(), p.z()));
+  }
 }
 
 FlightResult FlightLoop::finish() {
@@ -512,6 +571,18 @@ void FlightLoop::judge() {
     S.verdict_time_s = t;
     S.verdict_reason = std::move(reason);
   };
+  // A contact before every other failure: the flight ends there.
+  const FlightEvent* contact = nullptr;
+  for (const FlightEvent* e : {&S.collided, &S.geofence_breached}) {
+    if (e->happened() && (contact == nullptr || e->t_s < contact->t_s)) contact = e;
+  }
+  if (contact != nullptr) {
+    bool first = true;
+    for (const FlightEvent* e : {&S.crashed, &S.diverged, &S.navigation_lost}) {
+      if (e->happened() && e->t_s < contact->t_s) first = false;
+    }
+    if (first) return set(Verdict::kCollided, contact->t_s, contact->reason);
+  }
   if (S.crashed.happened()) return set(Verdict::kCrashed, S.crashed.t_s, S.crashed.reason);
   const bool lost_first = S.navigation_lost.happened() &&
                           (!S.diverged.happened() || S.navigation_lost.t_s <= S.diverged.t_s);
@@ -567,13 +638,20 @@ void FlightLoop::judge() {
              S.final_position_error_m));
 }
 
-void FlightLoop::summarise_solves() {
-  auto& t = result_.summary.solve_time;
-  const auto& v = solve_times_us_;
+namespace {
+SolveTimeStats time_stats(const std::vector<double>& v) {
+  SolveTimeStats t;
   t.count = static_cast<int>(v.size());
   t.median_us = math::percentile(v, 0.5);
   t.p99_us = math::percentile(v, 0.99);
   t.max_us = v.empty() ? 0.0 : *std::max_element(v.begin(), v.end());
+  return t;
+}
+}  // namespace
+
+void FlightLoop::summarise_solves() {
+  result_.summary.solve_time = time_stats(solve_times_us_);
+  result_.summary.guidance_time = time_stats(guidance_times_us_);
 }
 
 }  // namespace quadgnc::flight

@@ -21,6 +21,7 @@
 // the records and from per-step peaks (tilt, thrust, rotor force), so a peak
 // between two samples is not missed.
 #include <functional>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -37,17 +38,28 @@
 namespace quadgnc::flight {
 
 /// How the flight ended (docs/outputs.md, "Verdicts"), by precedence: a
-/// crash outranks everything (a vehicle that flips and then hits the ground
+/// contact with an obstacle or the geofence that came before every other
+/// failure collided (a real obstacle ends the flight there); else a crash
+/// outranks everything (a vehicle that flips and then hits the ground
 /// crashed); then the earlier of a divergence and a lost navigation; then
 /// the requested landing; then what the end of the flight shows.
-enum class Verdict { kArrived, kTracked, kMissed, kCrashed, kDiverged, kNavigationLost, kLanded };
+enum class Verdict {
+  kArrived,
+  kTracked,
+  kMissed,
+  kCrashed,
+  kDiverged,
+  kNavigationLost,
+  kLanded,
+  kCollided
+};
 [[nodiscard]] const char* to_string(Verdict v) noexcept;
 /// The verdict named `name` ("arrived", "crashed", ...), if any.
 [[nodiscard]] std::optional<Verdict> verdict_from_name(std::string_view name) noexcept;
 /// Every verdict, in the order above.
 inline constexpr Verdict kAllVerdicts[] = {
     Verdict::kArrived,  Verdict::kTracked,        Verdict::kMissed, Verdict::kCrashed,
-    Verdict::kDiverged, Verdict::kNavigationLost, Verdict::kLanded};
+    Verdict::kDiverged, Verdict::kNavigationLost, Verdict::kLanded, Verdict::kCollided};
 
 /// What happened during a sample, as bits of SampleRecord::events (log.csv
 /// column `event`).
@@ -58,6 +70,8 @@ enum FlightEventBit : unsigned {
   kEventNavigationLost = 1u << 3,  ///< first lost navigation
   kEventLanded = 1u << 4,          ///< the requested landing's touchdown
   kEventArrived = 1u << 5,         ///< within tolerance of the goal from here on
+  kEventCollision = 1u << 6,       ///< first contact with an obstacle
+  kEventGeofence = 1u << 7,        ///< first breach of the geofence
 };
 /// "touchdown;crashed" etc. ("" for none), in the bit order above.
 [[nodiscard]] std::string event_names(unsigned events);
@@ -108,6 +122,15 @@ struct SampleRecord {
   /// FlightEventBit flags of what happened in [t_k, t_k+1) (the final
   /// sample: at t_k).
   unsigned events = 0;
+  /// Least clearance (world::clearance of the vehicle's sphere, surface to
+  /// surface; negative: contact) over the physics steps of [t_k, t_k+1)
+  /// and at t_k; +inf without obstacles and geofence.
+  double clearance_m = std::numeric_limits<double>::infinity();
+  /// Obstacle rows the guidance used in this sample's problem(s).
+  int obstacle_rows = 0;
+  /// Wall time of the guidance update at t_k (every solve and succession
+  /// and what the guidance does between them).
+  double guidance_time_us = 0.0;
 };
 
 struct SolveTimeStats {
@@ -135,6 +158,8 @@ struct FlightSummary {
   int fallbacks = 0;
   int solver_retries = 0;  ///< solves that needed the regularised retry
   SolveTimeStats solve_time;
+  /// Wall time of the guidance updates that solved (SampleRecord::guidance_time_us).
+  SolveTimeStats guidance_time;
   bool disturbance_estimation = false;  ///< EMC on
   /// EMC estimates at the final sample (see SampleRecord).
   Eigen::Vector3d final_disturbance_accel_local_mps2 = Eigen::Vector3d::Zero();
@@ -166,6 +191,23 @@ struct FlightSummary {
   /// for tracking guidance; 0 otherwise.
   double max_reference_error_m = 0.0;
   double rms_reference_error_m = 0.0;
+  /// Obstacles and geofence (FlightConfig::obstacles), on the true vehicle
+  /// at the physics rate: the least clearance of its sphere
+  /// (VehicleConfig::collision_radius_m()), surface to surface (negative:
+  /// contact; +inf without obstacles and geofence), the entries into
+  /// contact (clearance from >= 0 to < 0) and the first one's time (-1:
+  /// none), the deepest breach of the geofence by the vehicle's surface.
+  double min_clearance_m = std::numeric_limits<double>::infinity();
+  int collisions = 0;
+  double collision_time_s = -1.0;
+  double geofence_violation_m = 0.0;
+  /// The first contact with an obstacle and the first breach of the
+  /// geofence (not happened: t_s = -1).
+  FlightEvent collided, geofence_breached;
+  /// Length of the flown path at the physics rate (every flight).
+  double path_length_m = 0.0;
+  /// Most obstacle rows the guidance used in one sample.
+  int obstacle_rows_max = 0;
 };
 
 struct FlightResult {

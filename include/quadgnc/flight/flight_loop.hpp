@@ -13,7 +13,9 @@
 //     navigate   each delivered sensor sample feeds the navigator
 //     watch      ground contact (touchdowns, crash), divergence (non-finite,
 //                tilt in the air, envelope), per-step peaks (tilt, thrust,
-//                rotor force)
+//                rotor force), the path length, and with obstacles or a
+//                geofence the clearance of the true vehicle (contacts,
+//                geofence breach)
 //   log        the record of the sample, with the acceleration flown; a lost
 //              navigation
 // finish() judges the flight: the verdict (flight.hpp) from the first events
@@ -86,6 +88,10 @@ class FlightLoop {
   void sense();
   void navigate();
   void watch(SampleRecord& rec);
+  /// Path length, and with obstacles or a geofence the clearance of the true
+  /// state now (also at each sample's start: its log row holds the least
+  /// clearance from t_k to t_k+1).
+  void watch_obstacles(SampleRecord& rec);
   /// Records the first event of its kind (later ones are ignored).
   void event(FlightEvent& first, unsigned bit, SampleRecord& rec, double t_s,
              const std::string& reason);
@@ -117,6 +123,7 @@ class FlightLoop {
 
   FlightResult result_;
   std::vector<double> solve_times_us_;
+  std::vector<double> guidance_times_us_;  ///< the samples that solved
   Eigen::Vector3d a_cmd_prev_local_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d a_flown_prev_local_ = Eigen::Vector3d::Zero();
   double sq_tracking_m2_ = 0.0;
@@ -131,6 +138,14 @@ class FlightLoop {
   double sq_reference_m2_ = 0.0;
   FlightEvent landed_;
   bool rotors_idle_ = false;  ///< after a requested landing's touchdown
+  /// Obstacles and geofence: the obstacles alone (geofence apart, so that a
+  /// contact and a breach are told apart), the vehicle's sphere radius,
+  /// whether it is in contact now.
+  bool watch_clearance_ = false;
+  world::ObstacleMap obstacles_only_;
+  double body_radius_m_ = 0.0;
+  bool in_contact_ = false;
+  Eigen::Vector3d p_prev_local_ = Eigen::Vector3d::Zero();  ///< the path's last point
 };
 
 }  // namespace quadgnc::flight

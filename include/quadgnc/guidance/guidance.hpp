@@ -60,6 +60,9 @@ struct GuidanceStep {
   /// and what is flown instead ("shifted_plan" or "brake_to_hover").
   std::string_view fallback_reason = "";
   std::string_view fallback_action = "";
+  /// Obstacle rows (separating half-spaces, all stages) of the problem
+  /// whose plan is flown this sample; 0 without obstacles.
+  int obstacle_rows = 0;
 };
 
 class Guidance {
