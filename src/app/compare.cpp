@@ -62,20 +62,32 @@ std::vector<flight::FlightConfig> compare_configs(const flight::FlightConfig& ba
 }
 
 std::string compare_table(const std::vector<CompareRow>& rows) {
-  std::string t = fmt::format("{:<11} {:<16} {:>10} {:>9} {:>9} {:>9} {:>10} {:>10} {:>10} {:>9}\n",
+  // Scenes with obstacles or a geofence add the clearance, the collisions
+  // and the path length.
+  bool obstacles = false;
+  for (const auto& r : rows) obstacles = obstacles || std::isfinite(r.summary.min_clearance_m);
+  std::string t = fmt::format("{:<11} {:<16} {:>10} {:>9} {:>9} {:>9} {:>10} {:>10} {:>10} {:>9}",
                               "method", "verdict", "to 5 cm s", "tilt deg", "thrust N", "rotor N",
                               "bound exc", "solve med", "solve max", "fallback");
-  t += fmt::format("{:<11} {:<16} {:>10} {:>9} {:>9} {:>9} {:>10} {:>10} {:>10} {:>9}\n", "", "",
+  if (obstacles) t += fmt::format(" {:>10} {:>10} {:>9}", "clearance", "collisions", "path");
+  t += fmt::format("\n{:<11} {:<16} {:>10} {:>9} {:>9} {:>9} {:>10} {:>10} {:>10} {:>9}", "", "",
                    "", "", "", "", "", "us", "us", "");
+  if (obstacles) t += fmt::format(" {:>10} {:>10} {:>9}", "m", "", "m");
+  t += "\n";
   for (const auto& r : rows) {
     const auto& s = r.summary;
     const std::string arrive =
         s.time_to_target_s < 0.0 ? std::string("never") : fmt::format("{:.1f}", s.time_to_target_s);
     t += fmt::format(
-        "{:<11} {:<16} {:>10} {:>9.2f} {:>9.2f} {:>9.2f} {:>10.3g} {:>10.1f} {:>10.1f} {:>9}\n",
+        "{:<11} {:<16} {:>10} {:>9.2f} {:>9.2f} {:>9.2f} {:>10.3g} {:>10.1f} {:>10.1f} {:>9}",
         r.method, flight::to_string(s.verdict), arrive, s.max_tilt_deg, s.max_thrust_N,
         s.max_rotor_force_N, s.max_bound_violation, s.solve_time.median_us, s.solve_time.max_us,
         s.fallbacks);
+    if (obstacles) {
+      t += fmt::format(" {:>10.3f} {:>10} {:>9.2f}", s.min_clearance_m, s.collisions,
+                       s.path_length_m);
+    }
+    t += "\n";
   }
   return t;
 }
@@ -101,7 +113,14 @@ nlohmann::json compare_json(const std::string& scenario, const std::vector<Compa
          {"solve_time_us", {{"median", s.solve_time.median_us}, {"max", s.solve_time.max_us}}},
          {"infeasible_solves", s.infeasible_solves},
          {"fallbacks", s.fallbacks},
-         {"status", s.status}});
+         {"status", s.status},
+         {"min_clearance_m", std::isfinite(s.min_clearance_m) ? nlohmann::json(s.min_clearance_m)
+                                                              : nlohmann::json(nullptr)},
+         {"collisions", s.collisions},
+         {"collision_time_s",
+          s.collision_time_s < 0.0 ? nlohmann::json(nullptr) : nlohmann::json(s.collision_time_s)},
+         {"geofence_violation_m", s.geofence_violation_m},
+         {"path_length_m", s.path_length_m}});
   }
   return j;
 }

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -16,7 +17,7 @@ void add_vec(std::vector<std::string>& cols, const std::string& stem, const std:
 }
 }  // namespace
 
-std::vector<std::string> log_columns(int rotor_count) {
+std::vector<std::string> log_columns(int rotor_count, bool obstacles) {
   std::vector<std::string> c{"t_s"};
   add_vec(c, "p_ref", "m");
   add_vec(c, "p", "m");
@@ -41,10 +42,15 @@ std::vector<std::string> log_columns(int rotor_count) {
                         "nav_attitude_error_deg", "event"}) {
     c.emplace_back(s);
   }
+  if (obstacles) {
+    c.emplace_back("clearance_m");
+    c.emplace_back("obstacle_rows");
+  }
   return c;
 }
 
-void write_log_csv(const std::string& path, const flight::FlightResult& result, int rotor_count) {
+void write_log_csv(const std::string& path, const flight::FlightResult& result, int rotor_count,
+                   bool obstacles) {
   std::ofstream out(path);
   if (!out) throw InputError("--out", "cannot write '" + path + "'");
   out << "# quadgnc flight log: one row per guidance sample. Local frame x north, y west, z up; "
@@ -56,9 +62,15 @@ void write_log_csv(const std::string& path, const flight::FlightResult& result, 
          "disturbance estimation is off); p_est/v_est/*_est_deg the navigator's estimate at t (the "
          "truth without sensors) and nav_*_error its error against the truth; event what happened "
          "in "
-         "[t, t+Ts) (touchdown, crashed, diverged, navigation_lost, landed, arrived; ';' between "
-         "two).\n";
-  const auto cols = log_columns(rotor_count);
+         "[t, t+Ts) (touchdown, crashed, diverged, navigation_lost, landed, arrived, collision, "
+         "geofence; ';' between two)";
+  if (obstacles) {
+    out << "; clearance_m the least clearance of the vehicle's surface to the obstacles and the "
+           "geofence over [t, t+Ts) (negative: contact), obstacle_rows the guidance's obstacle "
+           "rows at t";
+  }
+  out << ".\n";
+  const auto cols = log_columns(rotor_count, obstacles);
   for (std::size_t i = 0; i < cols.size(); ++i) out << (i ? "," : "") << cols[i];
   out << "\n";
   std::string line;
@@ -100,6 +112,10 @@ void write_log_csv(const std::string& path, const flight::FlightResult& result, 
     }
     line += ',';
     line += flight::event_names(r.events);
+    if (obstacles) {
+      num(r.clearance_m);
+      line += fmt::format(",{}", r.obstacle_rows);
+    }
     out << line << "\n";
   }
   if (!out) throw InputError("--out", "failed while writing '" + path + "'");
@@ -155,7 +171,9 @@ nlohmann::json summary_json(const flight::FlightResult& result) {
   };
   j["events"] = {{"crashed", event(s.crashed)},
                  {"diverged", event(s.diverged)},
-                 {"navigation_lost", event(s.navigation_lost)}};
+                 {"navigation_lost", event(s.navigation_lost)},
+                 {"collision", event(s.collided)},
+                 {"geofence", event(s.geofence_breached)}};
   j["touchdowns"] = s.touchdowns;
   const bool touched = s.touchdown_time_s >= 0.0;
   auto or_null = [&](double v) { return touched ? nlohmann::json(v) : nlohmann::json(nullptr); };
@@ -165,6 +183,18 @@ nlohmann::json summary_json(const flight::FlightResult& result) {
   j["max_ground_tilt_deg"] = s.max_ground_tilt_deg;
   j["rms_reference_error_m"] = s.rms_reference_error_m;
   j["max_reference_error_m"] = s.max_reference_error_m;
+  j["min_clearance_m"] = std::isfinite(s.min_clearance_m) ? nlohmann::json(s.min_clearance_m)
+                                                          : nlohmann::json(nullptr);
+  j["collisions"] = s.collisions;
+  j["collision_time_s"] =
+      s.collision_time_s < 0.0 ? nlohmann::json(nullptr) : nlohmann::json(s.collision_time_s);
+  j["geofence_violation_m"] = s.geofence_violation_m;
+  j["path_length_m"] = s.path_length_m;
+  j["obstacle_rows_max"] = s.obstacle_rows_max;
+  j["guidance_time_us"] = {{"median", s.guidance_time.median_us},
+                           {"p99", s.guidance_time.p99_us},
+                           {"max", s.guidance_time.max_us},
+                           {"count", s.guidance_time.count}};
   return j;
 }
 
@@ -173,7 +203,8 @@ void write_run_outputs(const flight::FlightResult& result, const flight::FlightC
   std::error_code ec;
   std::filesystem::create_directories(out_dir, ec);
   if (ec) throw InputError(field, "cannot create '" + out_dir + "': " + ec.message());
-  write_log_csv(out_dir + "/log.csv", result, config.vehicle.rotor_count);
+  write_log_csv(out_dir + "/log.csv", result, config.vehicle.rotor_count,
+                !config.obstacles.empty());
   std::ofstream js(out_dir + "/summary.json");
   if (!js) throw InputError(field, "cannot write '" + out_dir + "/summary.json'");
   js << summary_json(result).dump(2) << "\n";
@@ -214,6 +245,16 @@ std::string human_summary(const flight::FlightResult& result) {
         d.x(), d.y(), d.z(), s.final_disturbance_yaw_torque_Nm);
   } else {
     out += "  EMC disturbance estimation off\n";
+  }
+  if (std::isfinite(s.min_clearance_m)) {
+    out += fmt::format("  min clearance {:.3f} m, {} collision{}", s.min_clearance_m, s.collisions,
+                       s.collisions == 1 ? "" : "s");
+    if (s.collision_time_s >= 0.0)
+      out += fmt::format(" (first at t = {:.2f} s)", s.collision_time_s);
+    if (s.geofence_violation_m > 0.0)
+      out += fmt::format(", geofence breached by {:.3f} m", s.geofence_violation_m);
+    out += fmt::format(", path {:.2f} m, obstacle rows up to {}\n", s.path_length_m,
+                       s.obstacle_rows_max);
   }
   if (s.sensors) {
     out += fmt::format(
