@@ -63,11 +63,49 @@
                y: [R[0].target[1]], z: [R[0].target[2]],
                marker: { color: BOUND, size: 6, symbol: 'diamond' } });
   }
+  // Obstacles and geofence (after the paths: trace k stays method k's path).
+  var O = R[0].obstacles, G = R[0].geofence;
+  var hasObstacles = (O && O.length > 0) || !!G;
+  if (hasObstacles) {
+    var zTop = 1;
+    R.forEach(function (r) {
+      r.p[2].forEach(function (z) { if (z !== null && z + 1 > zTop) zTop = z + 1; });
+    });
+    if (R[0].target) zTop = Math.max(zTop, R[0].target[2] + 1);
+    tr3 = tr3.concat(QG.obstacles3d(O, G, 0, zTop));
+  }
   plots.push(Plotly.newPlot('traj3d', tr3, {
     title: { text: '3D trajectories (drag to rotate)' }, margin: { t: 40, l: 0, r: 0, b: 0 },
     scene: { xaxis: { title: { text: 'x north [m]' } }, yaxis: { title: { text: 'y west [m]' } },
              zaxis: { title: { text: 'z up [m]' } }, aspectmode: 'data',
              camera: { eye: { x: 1.9, y: -1.1, z: 0.7 } } } }, cfg));
+
+  // Top (plan) view: every method's path over the obstacle footprints.
+  var tp = QG.obstacles2d(O, G);
+  R.forEach(function (r, k) {
+    tp.push({ x: r.p[0], y: r.p[1], name: r.method, mode: 'lines', legendgroup: r.method,
+              line: { color: COL[k % COL.length] } });
+  });
+  tp.push({ x: [R[0].p[0][0]], y: [R[0].p[1][0]], name: 'start', mode: 'markers',
+            marker: { color: 'black', size: 8 } });
+  if (R[0].target) {
+    tp.push({ x: [R[0].target[0]], y: [R[0].target[1]], name: 'target', mode: 'markers',
+              marker: { color: BOUND, size: 9, symbol: 'diamond' } });
+  }
+  plots.push(Plotly.newPlot('plan', tp, QG.planLayout('Top view (x-y)' +
+      (hasObstacles ? ': obstacle footprints and geofence' : '')), cfg));
+  if (R[0].clearance_m) {
+    var cl = R.map(function (r, k) { return line(r, k, r.clearance_m, 0); });
+    var zero = hline(0, 'contact (0 m)', 0);
+    zero.showlegend = true;
+    cl.push(zero);
+    plots.push(Plotly.newPlot('clearance', cl, { title: {
+        text: 'Clearance to obstacles and geofence (vehicle surface)' },
+      yaxis: { title: { text: 'clearance [m]' } }, xaxis: { title: { text: 't [s]' } },
+      margin: { t: 50, r: 20, b: 45, l: 70 } }, cfg));
+  } else {
+    document.getElementById('clearance').style.display = 'none';
+  }
 
   plots.push(perAxis('position', 'Position', 'm', 'p', B.position_min_m, B.position_max_m));
   var vneg = B.velocity_max_mps.map(function (v) { return v === null ? null : -v; });
@@ -121,7 +159,7 @@
     var drawn = document.querySelectorAll('.js-plotly-plot').length;
     document.getElementById('check').textContent = 'methods=' + R.length + ' points=' +
         pts.join(';') + ' final=' + fin.join(';') + ' errors=' + window.quadgncErrors +
-        ' plots=' + drawn + (extra || '');
+        ' plots=' + drawn + ' obstacles=' + (O ? O.length : 0) + (extra || '');
   }
   Promise.all(plots).then(function () { report(''); }, function (e) {
     window.quadgncErrors++;

@@ -36,6 +36,15 @@
                num(S.touchdown_tilt_deg, 1, 'deg') + ' at t = ' + num(S.touchdown_time_s, 2, 's') +
                ' (' + S.touchdowns + ' touchdown' + (S.touchdowns === 1 ? '' : 's') + ')']);
   }
+  if (S.min_clearance_m !== null) {
+    head.push(['min clearance / collisions', num(S.min_clearance_m, 3, 'm') + ' / ' +
+               S.collisions + (S.collision_time_s !== null
+                                   ? ' (first at t = ' + num(S.collision_time_s, 2, 's') + ')'
+                                   : '') +
+               (S.geofence_violation_m > 0 ? ', geofence breached by ' +
+                num(S.geofence_violation_m, 3, 'm') : '')]);
+  }
+  head.push(['path length', num(S.path_length_m, 2, 'm')]);
   head.push(['bound excess (flown)', num(S.max_bound_violation, 3, '')],
             ['saturated allocation', num(S.saturation_time_s, 2, 's')],
             ['guidance solves', S.solve_time_us.count + ', median ' +
@@ -106,11 +115,49 @@
                y: [D.target[1]], z: [D.target[2]],
                marker: { color: C.bound, size: 6, symbol: 'diamond' } });
   }
+  // Obstacles and geofence (after the paths: trace 0 stays the flown path).
+  var hasObstacles = (D.obstacles && D.obstacles.length > 0) || !!D.geofence;
+  var zTop = Math.max.apply(null, D.p[2].concat(D.p_ref[2]).concat(D.target ? [D.target[2]] : [])
+                                      .filter(function (v) { return v !== null; })) + 1;
+  if (hasObstacles) tr3 = tr3.concat(QG.obstacles3d(D.obstacles, D.geofence, 0, Math.max(zTop, 1)));
   plots.push(Plotly.newPlot('traj3d', tr3, {
     title: { text: '3D trajectory (drag to rotate)' }, margin: { t: 40, l: 0, r: 0, b: 0 },
     scene: { xaxis: { title: { text: 'x north [m]' } }, yaxis: { title: { text: 'y west [m]' } },
              zaxis: { title: { text: 'z up [m]' } }, aspectmode: 'data',
              camera: { eye: { x: 1.9, y: -1.1, z: 0.7 } } } }, cfg));
+
+  // Top (plan) view: obstacle footprints, geofence, the flown and reference paths.
+  var tp = QG.obstacles2d(D.obstacles, D.geofence);
+  tp.push({ x: D.p_ref[0], y: D.p_ref[1], name: 'reference', mode: 'lines',
+            line: { color: C.ref, dash: 'dash' } },
+          { x: D.p[0], y: D.p[1], name: 'flown', mode: 'lines', line: { color: C.flown } },
+          { x: [D.p[0][0]], y: [D.p[1][0]], name: 'start', mode: 'markers',
+            marker: { color: 'green', size: 8 } });
+  if (D.target) {
+    tp.push({ x: [D.target[0]], y: [D.target[1]], name: 'target', mode: 'markers',
+              marker: { color: C.bound, size: 9, symbol: 'diamond' } });
+  }
+  plots.push(Plotly.newPlot('plan', tp, QG.planLayout('Top view (x-y)' +
+      (hasObstacles ? ': obstacle footprints and geofence' : '')), cfg));
+
+  // Clearance of the vehicle's surface over time (least over each sample).
+  if (D.clearance_m) {
+    var cl = [{ x: t, y: D.clearance_m, name: 'clearance', mode: 'lines',
+                line: { color: C.flown } }];
+    [hline(0, 'contact (0 m)', 0), hline(Lm.obstacle_margin_m, 'guidance margin', 0, C.limit)]
+        .forEach(function (b) { if (b) { b.showlegend = true; cl.push(b); } });
+    if (S.collision_time_s !== null) {
+      cl.push({ x: [S.collision_time_s], y: [0], name: 'first collision', mode: 'markers',
+                marker: { color: C.bound, size: 10, symbol: 'x' } });
+    }
+    plots.push(Plotly.newPlot('clearance', cl, {
+      title: { text: 'Clearance to obstacles and geofence (vehicle surface, radius ' +
+               num(D.vehicle_radius_m, 2, 'm') + ')' },
+      yaxis: { title: { text: 'clearance [m]' } }, xaxis: { title: { text: 't [s]' } },
+      margin: { t: 50, r: 20, b: 45, l: 70 } }, cfg));
+  } else {
+    document.getElementById('clearance').style.display = 'none';
+  }
 
   plots.push(perAxis('position', 'Position vs reference', 'm', D.p, D.p_ref, B.position_min_m,
                      B.position_max_m, 'reference'));
@@ -179,6 +226,12 @@
 
   var st = [{ x: t, y: D.solve_time_us, name: 'solve time', mode: 'lines+markers',
               marker: { size: 3 }, line: { color: C.flown } }];
+  if (D.guidance_time_us && S.solve_time_us.count > 0) {
+    st.push({ x: t, y: D.guidance_time_us.map(function (v, k) {
+                return D.solve_time_us[k] > 0 ? v : null; }),
+              name: 'guidance update (every solve and succession)', mode: 'markers',
+              marker: { size: 3, color: C.emc } });
+  }
   [hline(Lm.sample_time_us, 'sample time Ts', 0),
    Lm.solver_time_limit_us > 0 ? hline(Lm.solver_time_limit_us, 'solver budget', 0, C.limit)
                                : null].forEach(function (b) {
@@ -215,7 +268,9 @@
     var drawn = document.querySelectorAll('.js-plotly-plot').length;
     document.getElementById('check').textContent = 'verdict=' + S.verdict + ' points=' + n +
         ' final=' + fin +
-        ' errors=' + window.quadgncErrors + ' plots=' + drawn + (extra || '');
+        ' errors=' + window.quadgncErrors + ' plots=' + drawn +
+        ' obstacles=' + (D.obstacles ? D.obstacles.length : 0) +
+        ' geofence=' + (D.geofence ? 1 : 0) + (extra || '');
   }
   Promise.all(plots).then(function () { report(''); }, function (e) {
     window.quadgncErrors++;

@@ -38,7 +38,14 @@ void write_compare_report(const std::string& path, const std::string& scenario,
                      "solve_time_us",
                      "infeasible_solves",
                      "fallbacks",
-                     "status"};
+                     "status",
+                     "path_length_m"};
+  if (!configs.front().obstacles.empty()) {
+    for (const char* k : {"min_clearance_m", "collisions", "collision_time_s",
+                          "geofence_violation_m", "obstacle_rows_max"}) {
+      data["metrics"].push_back(k);
+    }
+  }
   html::write_page(path,
                    {.title = "quadgnc compare: " + scenario,
                     .extra_style = "",

@@ -34,6 +34,52 @@ json axes(const std::vector<flight::SampleRecord>& samples, Get get) {
   return out;
 }
 
+json xy(const Eigen::Vector2d& v) { return json::array({v.x(), v.y()}); }
+
+/// The obstacles as the report draws them: each shape with its own fields
+/// (include/quadgnc/world/obstacle_map.hpp); infinite heights are null.
+json obstacles_json(const world::ObstacleMap& map) {
+  json out = json::array();
+  for (const auto& o : map.obstacles) {
+    json j{{"shape", world::to_string(o.shape)}, {"label", o.label}};
+    switch (o.shape) {
+      case world::ObstacleShape::kSphere:
+        j["center_m"] = vec_or_null(o.center_m);
+        j["radius_m"] = o.radius_m;
+        break;
+      case world::ObstacleShape::kCylinder:
+        j["center_m"] = xy(o.center_m.head<2>());
+        j["radius_m"] = o.radius_m;
+        break;
+      case world::ObstacleShape::kBox:
+        j["min_m"] = vec_or_null(o.box_min_m);
+        j["max_m"] = vec_or_null(o.box_max_m);
+        j["yaw_deg"] = o.yaw_deg;
+        [[fallthrough]];
+      case world::ObstacleShape::kPrism:
+      case world::ObstacleShape::kWall: {
+        json v = json::array();
+        for (const auto& p : o.vertices_m) v.push_back(xy(p));
+        j["vertices_m"] = std::move(v);
+        break;
+      }
+    }
+    if (o.shape != world::ObstacleShape::kSphere) {
+      j["z_min_m"] = finite_or_null(o.z_min_m);
+      j["z_max_m"] = finite_or_null(o.z_max_m);
+    }
+    out.push_back(std::move(j));
+  }
+  return out;
+}
+
+json geofence_json(const world::Geofence& fence) {
+  if (!fence.enabled()) return nullptr;
+  json poly = json::array();
+  for (const auto& p : fence.polygon_m) poly.push_back(xy(p));
+  return {{"polygon_m", std::move(poly)}, {"z_max_m", finite_or_null(fence.z_max_m)}};
+}
+
 template <class Get>
 json series(const std::vector<flight::SampleRecord>& samples, Get get) {
   json out = json::array();
@@ -99,11 +145,21 @@ json report_data(const flight::FlightConfig& config, const flight::FlightResult&
       {"sample_time_s", config.simulation.sample_time_s},
       {"sample_time_us", config.simulation.sample_time_s * 1e6},
       {"solver_time_limit_us", config.guidance.mpc.solver_time_limit_us},
+      {"obstacle_margin_m", config.guidance.obstacle_margin_m},
   };
   const bool has_target =
       config.target.given || config.guidance.method != flight::GuidanceMethod::kTracking;
   d["target"] = has_target ? vec_or_null(result.target_m) : json(nullptr);
   d["summary"] = summary_json(result);
+  d["obstacles"] = obstacles_json(config.obstacles);
+  d["geofence"] = geofence_json(config.obstacles.geofence);
+  d["vehicle_radius_m"] = config.vehicle.collision_radius_m();
+  if (!config.obstacles.empty()) {
+    d["clearance_m"] = series(s, [](const auto& r) { return r.clearance_m; });
+    d["obstacle_rows"] =
+        series(s, [](const auto& r) { return static_cast<double>(r.obstacle_rows); });
+  }
+  d["guidance_time_us"] = series(s, [](const auto& r) { return r.guidance_time_us; });
   return d;
 }
 

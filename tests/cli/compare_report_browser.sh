@@ -18,7 +18,7 @@ grep -q '^method      verdict ' "$tmp/table.txt" || fail "compare table: no verd
 
 [ "$(field methods)" = "3" ] || fail "expected 3 methods, got $(field methods)"
 [ "$(field errors)" = "0" ] || fail "page reported $(field errors) script errors"
-[ "$(field plots)" = "8" ] || fail "expected 8 figures drawn, got $(field plots)"
+[ "$(field plots)" = "9" ] || fail "expected 9 figures drawn, got $(field plots)"
 IFS=';' read -r -a points <<< "$(field points)"
 IFS=';' read -r -a finals <<< "$(field final)"
 k=0

@@ -14,7 +14,7 @@ render_page "$tmp/out/report.html" "$tmp"
 read -r rows ex ey ez <<< "$(log_tail "$tmp/out/log.csv")"
 [ "$(field points)" = "$rows" ] || fail "plotted $(field points) points, log.csv has $rows rows"
 [ "$(field errors)" = "0" ] || fail "page reported $(field errors) script errors"
-[ "$(field plots)" = "9" ] || fail "expected 9 figures drawn, got $(field plots)"
+[ "$(field plots)" = "10" ] || fail "expected 10 figures drawn, got $(field plots)"
 close_to "$(field final)" "$ex,$ey,$ez" ||
   fail "plotted final position $(field final), log.csv ends at $ex,$ey,$ez"
 # The headline shows summary.json's verdict with its time and reason.
