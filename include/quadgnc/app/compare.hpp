@@ -17,12 +17,15 @@
 //
 // write_compare_report() overlays the flights in one self-contained HTML page
 // (thesis fig. 7.23 style): a metric-by-method table, the 3D trajectories and
-// the target, position / velocity / acceleration per axis with the shared
-// guidance bounds, roll / pitch / tilt with the tilt limit, total thrust, the
-// most loaded rotor and the solve time per step. Each flight's series are the
-// flight report's own (report_data), so both pages plot identical numbers.
-// Its check line, read back by the browser test:
-//   <pre id="check">methods=3 points=141;141;141 final=x,y,z;x,y,z;x,y,z errors=0 plots=8</pre>
+// the target (with the obstacles and the geofence), the top (x-y) view of
+// every path, the clearance over time (scenes with obstacles), position /
+// velocity / acceleration per axis with the shared guidance bounds, roll /
+// pitch / tilt with the tilt limit, total thrust, the most loaded rotor and
+// the solve time per step. Each flight's series are the flight report's own
+// (report_data), so both pages plot identical numbers. Its check line, read
+// back by the browser test:
+//   <pre id="check">methods=3 points=141;141;141 final=x,y,z;x,y,z;x,y,z errors=0 plots=9
+//   obstacles=0</pre>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>

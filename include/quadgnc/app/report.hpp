@@ -15,14 +15,21 @@
 //   - the guidance solve time per step, with the sample time Ts (and the
 //     solver budget, if any) as the real-time limit;
 //   - a rotatable 3D view of the flown trajectory, the reference and the
-//     target.
+//     target, with the obstacles as meshes and the geofence as a wall
+//     outline;
+//   - a top (x-y) view of the same with the obstacles' footprints and the
+//     geofence polygon;
+//   - with obstacles or a geofence, the clearance over time with the
+//     contact line (0) and the guidance margin.
 //
-// The data goes into the page as JSON; the page's script writes, once every
-// plot is drawn, a status line read back from the plotted traces:
-//   <pre id="check">points=141 final=10.000,10.000,10.000 errors=0 plots=10</pre>
+// The data goes into the page as JSON (the obstacles and the geofence as
+// `obstacles`, `geofence`); the page's script writes, once every plot is
+// drawn, a status line read back from the plotted traces:
+//   <pre id="check">verdict=arrived points=141 final=10.000,10.000,10.000 errors=0 plots=10
+//   obstacles=0 geofence=0</pre>
 // (points and final position of the 3D flown trajectory, window.onerror
-// count, number of plots drawn), which the browser test compares with
-// log.csv / summary.json.
+// count, number of plots drawn, obstacles and geofence in the data), which
+// the browser test compares with log.csv / summary.json.
 #include <nlohmann/json.hpp>
 #include <string>
 

@@ -1,0 +1,193 @@
+// What the flight measures about obstacles and the geofence (flight.hpp,
+// docs/outputs.md): the clearance of the true vehicle at the physics rate,
+// the collisions and their time, the geofence breach, the path length, and
+// the verdict a contact gives. The polynomial guidance is obstacle-blind, so
+// a pillar on its straight line is hit where the plan says it is.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "quadgnc/flight/flight.hpp"
+#include "quadgnc/guidance/polynomial_guidance.hpp"
+#include "quadgnc/world/obstacle_map.hpp"
+#include "thesis_configs.hpp"
+
+namespace quadgnc::flight {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+/// Polynomial guidance along x at 2 m: (0, 0, 2) -> (10, 0, 2), departing
+/// at 1 s, arriving at 9 s.
+FlightConfig straight_line() {
+  FlightConfig c;
+  c.name = "straight-line";
+  c.simulation.duration_s = 11.0;
+  c.initial.position_m = Eigen::Vector3d(0.0, 0.0, 2.0);
+  c.target.given = true;
+  c.target.position_m = Eigen::Vector3d(10.0, 0.0, 2.0);
+  c.target.departure_time_s = 1.0;
+  c.target.arrival_time_s = 9.0;
+  c.guidance.method = GuidanceMethod::kPolynomial;
+  return c;
+}
+
+/// The time the plan's x reaches x_m (the plan is monotone in x), by bisection.
+double plan_crossing_time(const FlightConfig& c, double x_m) {
+  guidance::PolynomialGuidance pg(polynomial_guidance_config(c));
+  guidance::GuidanceInput in;
+  in.t_s = c.target.departure_time_s;
+  in.p_local = c.initial.position_m;
+  const guidance::PolynomialPlan& plan = pg.make_plan(in);
+  double lo = 0.0, hi = plan.duration_s();
+  for (int i = 0; i < 60; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (plan.sample(mid).p_local.x() < x_m ? lo : hi) = mid;
+  }
+  return c.target.departure_time_s + 0.5 * (lo + hi);
+}
+
+int sample_with(const FlightResult& r, unsigned bit) {
+  for (std::size_t i = 0; i < r.samples.size(); ++i) {
+    if (r.samples[i].events & bit) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+TEST(ObstacleFlight, EventNames) {
+  EXPECT_EQ(event_names(kEventCollision | kEventGeofence), "collision;geofence");
+  EXPECT_STREQ(to_string(Verdict::kCollided), "collided");
+  EXPECT_EQ(verdict_from_name("collided"), Verdict::kCollided);
+}
+
+TEST(ObstacleFlight, WithoutObstaclesNothingIsMeasuredButThePath) {
+  const FlightResult r = fly(straight_line());
+  const FlightSummary& s = r.summary;
+  EXPECT_EQ(s.verdict, Verdict::kArrived) << s.verdict_reason;
+  EXPECT_EQ(s.min_clearance_m, kInf);
+  EXPECT_EQ(s.collisions, 0);
+  EXPECT_LT(s.collision_time_s, 0.0);
+  EXPECT_EQ(s.geofence_violation_m, 0.0);
+  EXPECT_EQ(s.obstacle_rows_max, 0);
+  for (const auto& rec : r.samples) EXPECT_EQ(rec.clearance_m, kInf);
+  // The straight 10 m, and a little for the controller's wobble.
+  EXPECT_GT(s.path_length_m, 10.0 - 0.02);
+  EXPECT_LT(s.path_length_m, 10.0 * 1.01);
+}
+
+TEST(ObstacleFlight, PolynomialThroughAPillarCollidesWhereThePlanMeetsIt) {
+  FlightConfig c = straight_line();
+  const double pillar_radius = 0.3;
+  c.obstacles.obstacles.push_back(
+      world::make_cylinder(Eigen::Vector2d(5.0, 0.0), pillar_radius, 0.0, kInf, "obstacles[0]"));
+  const double body = c.vehicle.collision_radius_m();
+  ASSERT_GT(body, 0.3);
+  const FlightResult r = fly(c);
+  const FlightSummary& s = r.summary;
+
+  EXPECT_GE(s.collisions, 1);
+  EXPECT_EQ(s.collisions, 1);  // through once: in, then out
+  // Through the middle: the deepest contact is the two radii.
+  EXPECT_LT(s.min_clearance_m, 0.0);
+  EXPECT_NEAR(s.min_clearance_m, -(pillar_radius + body), 0.05);
+  // Contact begins when the centre is pillar + body radius short of the axis.
+  const double t_cross = plan_crossing_time(c, 5.0 - pillar_radius - body);
+  EXPECT_NEAR(s.collision_time_s, t_cross, 0.15) << "plan crossing at " << t_cross << " s";
+  // The verdict: collided at the contact, naming the pillar.
+  EXPECT_EQ(s.verdict, Verdict::kCollided);
+  EXPECT_DOUBLE_EQ(s.verdict_time_s, s.collision_time_s);
+  EXPECT_DOUBLE_EQ(s.collided.t_s, s.collision_time_s);
+  EXPECT_NE(s.verdict_reason.find("obstacles[0] (cylinder)"), std::string::npos)
+      << s.verdict_reason;
+  EXPECT_FALSE(s.geofence_breached.happened());
+  EXPECT_EQ(s.geofence_violation_m, 0.0);
+  // The event is on the sample that holds the contact time.
+  const int k = sample_with(r, kEventCollision);
+  ASSERT_GE(k, 0);
+  EXPECT_LE(r.samples[k].t_s, s.collision_time_s);
+  EXPECT_GT(r.samples[k].t_s + c.simulation.sample_time_s, s.collision_time_s);
+  // The log's clearance is the physics-rate minimum of each sample.
+  double least = kInf;
+  for (const auto& rec : r.samples) least = std::min(least, rec.clearance_m);
+  EXPECT_DOUBLE_EQ(least, s.min_clearance_m);
+  EXPECT_LT(r.samples[k].clearance_m, 0.0);
+  EXPECT_GT(r.samples.front().clearance_m, 4.0);
+  // The pillar changes nothing of the flight itself (the polynomial is blind).
+  EXPECT_GT(s.path_length_m, 10.0 - 0.02);
+  EXPECT_LT(s.path_length_m, 10.0 * 1.01);
+  EXPECT_LT(s.final_position_error_m, 0.1);
+}
+
+TEST(ObstacleFlight, ClearanceFarFromObstaclesIsTheAnalyticDistance) {
+  // Hovering at (0, 0, 2): a pillar 5 m north, a sphere 4 m above, a box
+  // turned 90 deg (still 2 m wide in y) 3 m west.
+  FlightConfig c = testing::hold_hover("hover-obstacles", Eigen::Vector3d(0.0, 0.0, 2.0), 3.0);
+  c.obstacles.obstacles.push_back(
+      world::make_cylinder(Eigen::Vector2d(5.0, 0.0), 0.5, 0.0, kInf, "obstacles[0]"));
+  c.obstacles.obstacles.push_back(
+      world::make_sphere(Eigen::Vector3d(0.0, 0.0, 6.0), 1.0, "obstacles[1]"));
+  c.obstacles.obstacles.push_back(world::make_box(
+      Eigen::Vector3d(-1.0, 3.0, 0.0), Eigen::Vector3d(1.0, 5.0, 4.0), 90.0, "obstacles[2]"));
+  const double body = c.vehicle.collision_radius_m();
+  const FlightResult r = fly(c);
+  const FlightSummary& s = r.summary;
+  // Nearest: the sphere, 6 - 2 - 1 = 3 m from the centre, and the box's
+  // near face at y = 3 m; both 3 m minus the body radius.
+  const double want = 3.0 - body;
+  EXPECT_NEAR(s.min_clearance_m, want, 5e-3);
+  for (const auto& rec : r.samples) EXPECT_NEAR(rec.clearance_m, want, 5e-3);
+  EXPECT_EQ(s.collisions, 0);
+  EXPECT_LT(s.collision_time_s, 0.0);
+  EXPECT_EQ(s.verdict, Verdict::kArrived) << s.verdict_reason;
+  EXPECT_LT(s.path_length_m, 0.05);
+}
+
+TEST(ObstacleFlight, GeofenceBreachIsMeasuredAndFailsTheFlight) {
+  // Hovering 0.2 m inside the fence's north edge x = 1: the body (radius
+  // ~0.38 m) pokes out by body - 0.2.
+  FlightConfig c = testing::hold_hover("hover-fence", Eigen::Vector3d(0.8, 0.0, 2.0), 3.0);
+  c.obstacles.geofence.polygon_m = {Eigen::Vector2d(-1.0, -1.0), Eigen::Vector2d(1.0, -1.0),
+                                    Eigen::Vector2d(1.0, 1.0), Eigen::Vector2d(-1.0, 1.0)};
+  const double body = c.vehicle.collision_radius_m();
+  const FlightResult r = fly(c);
+  const FlightSummary& s = r.summary;
+  EXPECT_NEAR(s.geofence_violation_m, body - 0.2, 5e-3);
+  EXPECT_NEAR(s.min_clearance_m, 0.2 - body, 5e-3);
+  EXPECT_EQ(s.collisions, 1);  // in contact from the start
+  EXPECT_DOUBLE_EQ(s.collision_time_s, 0.0);
+  EXPECT_TRUE(s.geofence_breached.happened());
+  EXPECT_FALSE(s.collided.happened());
+  EXPECT_EQ(s.verdict, Verdict::kCollided);
+  EXPECT_NE(s.verdict_reason.find("geofence"), std::string::npos) << s.verdict_reason;
+  EXPECT_EQ(sample_with(r, kEventGeofence), 0);
+
+  // Well inside: nothing.
+  FlightConfig inside = c;
+  inside.initial.position_m = inside.target.position_m = Eigen::Vector3d(0.0, 0.0, 2.0);
+  const FlightResult ok = fly(inside);
+  EXPECT_EQ(ok.summary.geofence_violation_m, 0.0);
+  EXPECT_NEAR(ok.summary.min_clearance_m, 1.0 - body, 5e-3);
+  EXPECT_EQ(ok.summary.verdict, Verdict::kArrived) << ok.summary.verdict_reason;
+}
+
+TEST(ObstacleFlight, AnEarlierFailureKeepsItsVerdict) {
+  // The envelope of 2 m is left at x = 2 m, before the pillar's contact at
+  // x ~ 4.3 m: diverged, with the collision counted all the same.
+  FlightConfig c = straight_line();
+  c.success.envelope_m = 2.0;
+  c.obstacles.obstacles.push_back(
+      world::make_cylinder(Eigen::Vector2d(5.0, 0.0), 0.3, 0.0, kInf, "obstacles[0]"));
+  const FlightResult r = fly(c);
+  const FlightSummary& s = r.summary;
+  ASSERT_TRUE(s.diverged.happened());
+  EXPECT_EQ(s.collisions, 1);
+  EXPECT_LT(s.diverged.t_s, s.collision_time_s);
+  EXPECT_EQ(s.verdict, Verdict::kDiverged) << s.verdict_reason;
+  EXPECT_TRUE(s.collided.happened());
+}
+
+}  // namespace
+}  // namespace quadgnc::flight
