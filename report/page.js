@@ -34,6 +34,13 @@ window.QG = (function () {
     return o.vertices_m || [];
   }
   function finiteOr(v, d) { return (v === null || v === undefined || !isFinite(v)) ? d : v; }
+  // The legend names one entry 'obstacles'; hovering names each obstacle.
+  function mesh(x, y, z, I, J, K, name, showlegend) {
+    return { type: 'mesh3d', x: x, y: y, z: z, i: I, j: J, k: K,
+             name: showlegend ? 'obstacles' : name, color: OBST, opacity: 0.45,
+             flatshading: true, showlegend: !!showlegend, legendgroup: 'obstacles',
+             hovertemplate: name + '<extra></extra>' };
+  }
   // A vertical prism of polygon `poly` from z0 to z1 as one mesh3d (convex:
   // caps as fans).
   function prismMesh(poly, z0, z1, name, showlegend) {
@@ -47,9 +54,7 @@ window.QG = (function () {
     for (var f = 1; f + 1 < n; ++f) {
       I.push(0, n); J.push(f, n + f); K.push(f + 1, n + f + 1);
     }
-    return { type: 'mesh3d', x: x, y: y, z: z, i: I, j: J, k: K, name: name, color: OBST,
-             opacity: 0.45, flatshading: true, showlegend: !!showlegend,
-             legendgroup: 'obstacles', hoverinfo: 'name' };
+    return mesh(x, y, z, I, J, K, name, showlegend);
   }
   function sphereMesh(c, r, name, showlegend) {
     var nl = 12, nm = 24, x = [], y = [], z = [], I = [], J = [], K = [];
@@ -68,9 +73,7 @@ window.QG = (function () {
         I.push(p0, p1); J.push(p1, q1); K.push(q0, q0);
       }
     }
-    return { type: 'mesh3d', x: x, y: y, z: z, i: I, j: J, k: K, name: name, color: OBST,
-             opacity: 0.45, flatshading: true, showlegend: !!showlegend,
-             legendgroup: 'obstacles', hoverinfo: 'name' };
+    return mesh(x, y, z, I, J, K, name, showlegend);
   }
   // 3D: one mesh per obstacle and the geofence as a wall outline (a line
   // along the polygon at the ground and at the top, one up each vertex).

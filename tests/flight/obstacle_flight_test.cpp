@@ -95,7 +95,7 @@ TEST(ObstacleFlight, PolynomialThroughAPillarCollidesWhereThePlanMeetsIt) {
   EXPECT_NEAR(s.min_clearance_m, -(pillar_radius + body), 0.05);
   // Contact begins when the centre is pillar + body radius short of the axis.
   const double t_cross = plan_crossing_time(c, 5.0 - pillar_radius - body);
-  EXPECT_NEAR(s.collision_time_s, t_cross, 0.15) << "plan crossing at " << t_cross << " s";
+  EXPECT_NEAR(s.collision_time_s, t_cross, 0.05) << "plan crossing at " << t_cross << " s";
   // The verdict: collided at the contact, naming the pillar.
   EXPECT_EQ(s.verdict, Verdict::kCollided);
   EXPECT_DOUBLE_EQ(s.verdict_time_s, s.collision_time_s);
