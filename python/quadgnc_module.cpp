@@ -186,6 +186,8 @@ py::dict result_dict(const flight::FlightResult& r) {
   });
   d["solve_time_us"] = column(s, [](const R& x) { return x.solve_time_us; });
   d["iterations"] = column(s, [](const R& x) { return static_cast<double>(x.iterations); });
+  d["guidance_time_us"] = column(s, [](const R& x) { return x.guidance_time_us; });
+  d["clearance_m"] = column(s, [](const R& x) { return x.clearance_m; });
   py::list status;
   for (const auto& x : s) status.append(guidance::to_string(x.status));
   d["status"] = status;
