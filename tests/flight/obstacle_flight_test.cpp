@@ -173,6 +173,39 @@ TEST(ObstacleFlight, GeofenceBreachIsMeasuredAndFailsTheFlight) {
   EXPECT_EQ(ok.summary.verdict, Verdict::kArrived) << ok.summary.verdict_reason;
 }
 
+TEST(ObstacleFlight, SampleClearanceAgreesWithTheWorldsClearance) {
+  // A pillar beside the line and a fence around it: each row's clearance is
+  // the least over its physics steps, so at most world::clearance at t_k;
+  // the final row is the clearance at its time.
+  FlightConfig c = straight_line();
+  c.obstacles.obstacles.push_back(
+      world::make_cylinder(Eigen::Vector2d(5.0, 1.5), 0.5, 0.0, kInf, "obstacles[0]"));
+  c.obstacles.geofence.polygon_m = {Eigen::Vector2d(-2.0, -3.0), Eigen::Vector2d(12.0, -3.0),
+                                    Eigen::Vector2d(12.0, 3.0), Eigen::Vector2d(-2.0, 3.0)};
+  const double body = c.vehicle.collision_radius_m();
+  const FlightResult r = fly(c);
+  const FlightSummary& s = r.summary;
+  EXPECT_EQ(s.collisions, 0);
+  EXPECT_EQ(s.verdict, Verdict::kArrived) << s.verdict_reason;
+  bool pillar_sets_it = false;
+  for (std::size_t k = 0; k + 1 < r.samples.size(); ++k) {
+    const auto& rec = r.samples[k];
+    int nearest = -2;
+    const double at_t = world::clearance(c.obstacles, rec.p_local, body, &nearest);
+    const double at_next = world::clearance(c.obstacles, r.samples[k + 1].p_local, body);
+    // The least over [t_k, t_k+1]: at most either end, and below both only
+    // by what a 0.1 s chord passing abeam can dip.
+    EXPECT_LE(rec.clearance_m, std::min(at_t, at_next) + 1e-12) << "t = " << rec.t_s;
+    EXPECT_GT(rec.clearance_m, std::min(at_t, at_next) - 0.02) << "t = " << rec.t_s;
+    pillar_sets_it = pillar_sets_it || nearest == 0;
+  }
+  EXPECT_TRUE(pillar_sets_it);
+  EXPECT_DOUBLE_EQ(r.samples.back().clearance_m,
+                   world::clearance(c.obstacles, r.samples.back().p_local, body));
+  // Abeam of the pillar: 1.5 - 0.5 - body, the least of the flight.
+  EXPECT_NEAR(s.min_clearance_m, 1.0 - body, 0.01);
+}
+
 TEST(ObstacleFlight, AnEarlierFailureKeepsItsVerdict) {
   // The envelope of 2 m is left at x = 2 m, before the pillar's contact at
   // x ~ 4.3 m: diverged, with the collision counted all the same.
