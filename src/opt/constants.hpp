@@ -103,6 +103,13 @@ inline constexpr double kSafeguardAffineShare = 0.1;
 inline constexpr double kSafeguardSigma = 0.2;
 // A step shorter than this has collapsed (numerical failure).
 inline constexpr double kCollapsedStep = 1e-12;
+// A step that collapses while the primal residual is still above
+// kBlockedResidual x tol_primal and has not moved by kBlockedProgress over
+// the last kBlockedLookBack iterations: the cone blocks every direction that
+// would reduce it (contradictory rows), reported as primal infeasible.
+inline constexpr double kBlockedResidual = 1e3;
+inline constexpr double kBlockedProgress = 1e-2;
+inline constexpr int kBlockedLookBack = 3;
 // A warm-started step shorter than this is blocked: the shifted point sits on
 // the boundary far from the new solution, and a cold restart is cheaper.
 inline constexpr double kBlockedStep = 1e-2;

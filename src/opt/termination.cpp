@@ -119,11 +119,23 @@ SolveStatus MpcQpEngine<NX, NU>::status_of(Stop s, Tests& t) const {
       return near(t) ? SolveStatus::kSolvedInaccurate : SolveStatus::kIterationLimit;
     case Stop::kTimeLimit:
       return near(t) ? SolveStatus::kSolvedInaccurate : SolveStatus::kTimeLimit;
+    case Stop::kStepCollapsed: {
+      // Blocked short of feasibility: the residual that the Newton step
+      // would reduce in proportion to its length stays where it was while
+      // the length goes to zero. Rows that contradict each other (two
+      // general rows on one value with disjoint intervals) end so: the
+      // presolve's interval propagation does not see them.
+      const int it = summary_.iterations;
+      const double rp = summary_.primal_residual;
+      if (it >= kBlockedLookBack && rp > kBlockedResidual * options_.tol_primal &&
+          loop_.rp_hist[(it - kBlockedLookBack) % kResidualHistory] <= rp * (1.0 + kBlockedProgress))
+        return SolveStatus::kPrimalInfeasible;
+      break;
+    }
     case Stop::kNone:
     case Stop::kRoundingFloor:
     case Stop::kNoCentringTarget:
     case Stop::kFactorizationFailed:
-    case Stop::kStepCollapsed:
       break;
   }
   return near(t) ? SolveStatus::kSolvedInaccurate : SolveStatus::kNumericalFailure;

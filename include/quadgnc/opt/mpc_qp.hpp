@@ -75,9 +75,10 @@ enum class SolveStatus {
   kSolvedInaccurate,  ///< stopped (limit) with residuals within 1e3 x tolerance.
   kIterationLimit,    ///< Options::max_iterations reached, not accurate.
   kTimeLimit,         ///< Options::time_limit_us exceeded, not accurate.
-  kPrimalInfeasible,  ///< bounds/dynamics/terminal are contradictory (presolve
-                      ///< interval propagation, or diverging multipliers with a
-                      ///< stalled primal residual). The iterate is not a solution.
+  kPrimalInfeasible,  ///< bounds/dynamics/terminal/rows are contradictory (presolve
+                      ///< interval propagation; diverging multipliers with a
+                      ///< stalled primal residual; or a step blocked to zero
+                      ///< with it). The iterate is not a solution.
   kDualInfeasible,    ///< objective unbounded below (primal iterate diverges).
   kNumericalFailure,  ///< a factorisation failed or the step collapsed.
 };
