@@ -8,8 +8,11 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "quadgnc/error.hpp"
@@ -112,6 +115,78 @@ TEST(ObstacleRows, UnitNormalsAndFeasibleLinearisationWhenClear) {
     }
   }
   EXPECT_EQ(seen, largest);
+}
+
+TEST(ObstacleRows, LongSegmentsStayFeasibleAtTightClearance) {
+  // Pillars 0.6 m beside a line sampled every 2.5 m, clearance 0.55: only a
+  // plane through the segment's closest point keeps both ends inside.
+  world::ObstacleMap map;
+  for (int i = 0; i < 4; ++i) {
+    const double x = 1.0 + 2.7 * i;
+    const double side = (i % 2 == 0) ? 1.0 : -1.0;
+    map.obstacles.push_back(world::make_cylinder({x, side * 1.0}, 0.4, 0.0, world::kInf, "p"));
+  }
+  map.obstacles.push_back(world::make_sphere({6.0, 0.0, 2.7}, 0.4, "s"));  // 0.6 above
+  const int n = 4;
+  const auto p_lin = straight({0.0, 0.0, 1.7}, {10.0, 0.0, 1.7}, n);
+  ObstacleRows rows;
+  rows.setup(map, {.clearance_m = 0.55, .max_obstacles_per_segment = 5}, n);
+  auto f = quadgnc::guidance::make_formulation(MpcPreset::kTilt, n);
+  rows.size(f, n);
+  EXPECT_GT(rows.build(p_lin, n, f), 0);
+  for (int k = 1; k <= n; ++k) {
+    EXPECT_GT(f.rows_at(k), 0);
+    EXPECT_GE(stage_margin(f, k, p_lin[k]), -kTol) << "stage " << k;
+  }
+}
+
+TEST(ObstacleRows, RouteThroughAForestSeedsFeasibleRows) {
+  world::ForestConfig forest;
+  forest.seed = 11;
+  forest.count = 30;
+  forest.region_min_m = {0.0, -8.0};
+  forest.region_max_m = {20.0, 8.0};
+  const Vector3d start{-2.0, 0.0, 1.5};
+  const Vector3d target{22.0, 0.0, 1.5};
+  world::ObstacleMap map;
+  map.obstacles = world::generate_forest(forest, start, target);
+  world::RouteConfig route_config;
+  route_config.clearance_m = 0.6;
+  route_config.z_min_m = 1.0;
+  route_config.z_max_m = 2.0;
+  const world::Route route = world::plan_route(map, start, target, route_config);
+  ASSERT_TRUE(route.found) << route.reason;
+
+  const int n = 100;
+  std::vector<Vector3d> p_lin;
+  seed_from_route(route, n, 0.1, p_lin);
+  EXPECT_GT(quadgnc::guidance::plan_clearance(map, p_lin, n), 0.6 - 1e-6);
+
+  ObstacleRows rows;
+  rows.setup(map, {.clearance_m = 0.5}, n);
+  auto f = quadgnc::guidance::make_formulation(MpcPreset::kTilt, n);
+  rows.size(f, n);
+  std::vector<int> source(f.position_rows.size(), -1);
+  const auto t0 = std::chrono::steady_clock::now();
+  int largest = 0;
+  const int repeats = 20;
+  for (int r = 0; r < repeats; ++r) largest = rows.build(p_lin, n, f, &source);
+  const double us =
+      std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count() /
+      repeats;
+  RecordProperty("build_us", std::to_string(us));
+  std::printf("forest: %d pillars, N = %d, largest stage %d rows, build %.1f us\n",
+              static_cast<int>(map.obstacles.size()), n, largest, us);
+  EXPECT_GT(largest, 0);
+  for (int k = 1; k <= n; ++k) {
+    EXPECT_GE(stage_margin(f, k, p_lin[k]), -kTol) << "stage " << k;
+    for (int i = 0; i < f.rows_at(k); ++i) {
+      // Each plane separates its pillar from the linearisation point.
+      const auto& o = map.obstacles[source[static_cast<std::size_t>(k) * f.max_position_rows + i]];
+      const Vector3d axis{o.center_m.x(), o.center_m.y(), p_lin[k].z()};
+      EXPECT_LT(margin(row(f, k, i), axis), 0.0);
+    }
+  }
 }
 
 TEST(ObstacleRows, PillarOnTheLineKeepsTheRoutesSide) {
