@@ -233,6 +233,45 @@ TEST(ObstacleRows, PillarOnTheLineKeepsTheRoutesSide) {
   EXPECT_GE(near_stages, 3);
 }
 
+TEST(ObstacleRows, PillarDeadAheadThePlannedRoutesSideIsKept) {
+  // The global step picks a side; every plane of the pillar keeps it.
+  world::ObstacleMap map;
+  map.obstacles.push_back(world::make_cylinder({5.0, 0.0}, 0.8, 0.0, world::kInf, "pillar"));
+  const Vector3d start{0.0, 0.0, 2.0};
+  const Vector3d target{10.0, 0.0, 2.0};
+  world::RouteConfig route_config;
+  route_config.clearance_m = 0.7;
+  route_config.z_min_m = 1.0;
+  const world::Route route = world::plan_route(map, start, target, route_config);
+  ASSERT_TRUE(route.found) << route.reason;
+  double side = 0.0;  // the route's lateral offset where it passes the pillar
+  for (const auto& q : route.points_m)
+    if (std::abs(q.y()) > std::abs(side)) side = q.y();
+  ASSERT_GT(std::abs(side), 0.8);
+
+  const int n = 50;
+  std::vector<Vector3d> p_lin;
+  seed_from_route(route, n, 0.1, p_lin);
+  ObstacleRows rows;
+  rows.setup(map, {.clearance_m = 0.6}, n);
+  auto f = quadgnc::guidance::make_formulation(MpcPreset::kTilt, n);
+  rows.size(f, n);
+  rows.build(p_lin, n, f);
+  int beside = 0;
+  for (int k = 1; k <= n; ++k) {
+    for (int i = 0; i < f.rows_at(k); ++i) {
+      EXPECT_GE(margin(row(f, k, i), p_lin[k]), -kTol) << "stage " << k;
+      EXPECT_GE(row(f, k, i).n_local.y() * side, -kTol) << "stage " << k;
+    }
+    if (std::abs(p_lin[k].x() - 5.0) < 0.5) {
+      ++beside;
+      EXPECT_LT(stage_margin(f, k, {p_lin[k].x(), 0.0, p_lin[k].z()}), 0.0) << "stage " << k;
+      EXPECT_LT(stage_margin(f, k, {p_lin[k].x(), -side, p_lin[k].z()}), 0.0) << "stage " << k;
+    }
+  }
+  EXPECT_GT(beside, 0);
+}
+
 TEST(ObstacleRows, InflatedObstaclesViolateTheRowsOfNearbyStages) {
   const world::ObstacleMap map = mixed_map();
   const double clearance = 0.4;
