@@ -20,7 +20,8 @@
 //
 // Between samples. Both ends of planned segment k lie in each half-space of
 // segment k, and a half-space is convex, so the whole chord p_k -> p_{k+1} is
-// at least clearance_m from every obstacle selected for that segment. The
+// at least clearance_m from every obstacle selected for that segment (for
+// k = 0 through p_0 itself: it is p_lin[0], inside the planes when clear). The
 // planner model (zero-order hold on a_k, mpc_formulation.hpp) flies
 //   p(t) = p_k + v_k t + a_k t^2 / 2,   t in [0, Ts],
 // while the chord at the same time is p_k + (p_{k+1} - p_k) t / Ts
