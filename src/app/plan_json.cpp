@@ -109,6 +109,25 @@ nlohmann::json mpc_plan_json(const flight::FlightConfig& config) {
   j["max_tilt_deg"] = max_tilt_deg;
   j["variables"] = solver.num_variables();
   j["constraints"] = solver.num_constraints();
+  // Obstacles: the rows of the flown problem (stage, normal, offset: n' p_k
+  // >= b) and the route that seeded its linearisation.
+  const guidance::MpcFormulation& f = g.last_formulation();
+  nlohmann::json rows = nlohmann::json::array();
+  if (usable && f.max_position_rows > 0) {
+    for (int k = 0; k <= step.horizon; ++k) {
+      for (int i = 0; i < f.rows_at(k); ++i) {
+        const auto& r = f.position_rows[static_cast<std::size_t>(k * f.max_position_rows + i)];
+        rows.push_back({{"stage", k}, {"n", vec(r.n_local)}, {"b_m", r.b_m}});
+      }
+    }
+  }
+  j["obstacle_rows"] = rows;
+  j["obstacle_rows_used"] = step.obstacle_rows;
+  nlohmann::json route = nlohmann::json::array();
+  for (const Eigen::Vector3d& p : g.route().points_m) route.push_back(vec(p));
+  j["route"] = route;
+  j["route_found"] = g.route().found;
+  if (!g.route().found && !g.route().reason.empty()) j["route_reason"] = g.route().reason;
   return j;
 }
 

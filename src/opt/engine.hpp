@@ -124,6 +124,7 @@ class MpcQpEngine {
   // ---- problem data (problem_data.cpp) ---------------------------------------
   void size_data(int N);
   void size_workspace(int N);
+  void size_general_rows(int N);
   void check_stage(int k, int last, const char* field) const;
   void size_active_set();       // the buffers of that phase, for options_.active_set_limit
   double soft_penalty() const;  // sum of w x violation over the soft state rows

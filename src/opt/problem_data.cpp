@@ -30,6 +30,7 @@ void MpcQpEngine<NX, NU>::setup(const MpcQpDims& dims, const MpcQpConfig& option
   size_data(dims.horizon);
   size_workspace(dims.horizon);
   size_active_set();
+  size_general_rows(dims.horizon);
   objective_constant_ = 0.0;
   has_solution_ = false;
   prev_n_ = n_;
@@ -67,9 +68,6 @@ void MpcQpEngine<NX, NU>::size_data(int N) {
   x0_ = StateVec::Zero(nx_);
   C_ = MatXX::Zero(nx_, nx_);
   d_ = StateVec::Zero(nx_);
-  ng_.assign(N + 1, 0);
-  Dg_.assign(N + 1, Eigen::Matrix<double, Eigen::Dynamic, NX>::Zero(ngm_, nx_));
-  Eg_.assign(N + 1, Eigen::Matrix<double, Eigen::Dynamic, NU>::Zero(ngm_, nu_));
 }
 
 template <int NX, int NU>
@@ -137,12 +135,23 @@ void MpcQpEngine<NX, NU>::size_workspace(int N) {
   tx2_ = StateVec::Zero(nx_);
   tu_ = InputVec::Zero(nu_);
   products_.setZero(2 * (Eigen::Index{N + 1} * (nx_ + ngm_) + Eigen::Index{N} * nu_));
+}
+
+template <int NX, int NU>
+void MpcQpEngine<NX, NU>::size_general_rows(int N) {
+  // After every other buffer (setup): the rounding of the fixed-size
+  // reductions over the stage matrices depends on their addresses modulo
+  // 16, and a problem without general rows keeps the layout it had.
+  ng_.assign(N + 1, 0);
   bg_.resize((N + 1) * ngm_);
   gv_.setZero(Eigen::Index{N + 1} * ngm_);
   dgv_.setZero(Eigen::Index{N + 1} * ngm_);
-  hg_q_.assign(N + 1, MatXX::Zero(nx_, nx_));
-  hg_r_.assign(N + 1, MatUU::Zero(nu_, nu_));
-  hg_s_.assign(N + 1, MatUX::Zero(nu_, nx_));
+  const int stages = ngm_ > 0 ? N + 1 : 0;
+  Dg_.assign(stages, Eigen::Matrix<double, Eigen::Dynamic, NX>::Zero(ngm_, nx_));
+  Eg_.assign(stages, Eigen::Matrix<double, Eigen::Dynamic, NU>::Zero(ngm_, nu_));
+  hg_q_.assign(stages, MatXX::Zero(nx_, nx_));
+  hg_r_.assign(stages, MatUU::Zero(nu_, nu_));
+  hg_s_.assign(stages, MatUX::Zero(nu_, nx_));
   hg_on_ = false;
 }
 
@@ -424,6 +433,7 @@ double MpcQpEngine<NX, NU>::objective_from_gradient() const {
   template void MpcQpEngine<NX, NU>::setup(const MpcQpDims& dims, const MpcQpConfig& options);    \
   template void MpcQpEngine<NX, NU>::size_data(int N);                                            \
   template void MpcQpEngine<NX, NU>::size_workspace(int N);                                       \
+  template void MpcQpEngine<NX, NU>::size_general_rows(int N);                                    \
   template void MpcQpEngine<NX, NU>::check_stage(int k, int last, const char* field) const;       \
   template void MpcQpEngine<NX, NU>::set_options(const MpcQpConfig& options);                     \
   template void MpcQpEngine<NX, NU>::size_active_set();                                           \

@@ -43,6 +43,11 @@ void expect_feasible(const MpcFormulation& f, const std::vector<Vector3d>& a) {
       bound = std::max(bound, da.cwiseAbs().maxCoeff());
     box(p[k + 1], f.p_min_m, f.p_max_m);
     box(v[k + 1], f.v_min_mps, f.v_max_mps);
+    // Position rows (obstacle half-spaces) on the re-simulated positions.
+    for (int i = 0; i < f.rows_at(k + 1); ++i) {
+      const auto& r = f.position_rows[(k + 1) * f.max_position_rows + i];
+      bound = std::max(bound, r.b_m - r.n_local.dot(p[k + 1]));
+    }
   }
   EXPECT_LE(bound, 1e-9);
   if (f.terminal) {
@@ -290,7 +295,8 @@ TEST_P(StandardRun, ObjectiveWithinOneMillionthOfTheOptimumAlongTheRun) {
     }
     if (!sp.advance(f, warm.acceleration(0))) break;
   }
-  EXPECT_GE(checked, 100);
+  // Every sample but the overdetermined last ones (the 100-stage TBVP: 97).
+  EXPECT_GE(checked, std::min(100, sp.initial().horizon - 3));
 }
 
 INSTANTIATE_TEST_SUITE_P(MpcFormulation, StandardRun, ::testing::ValuesIn(StandardProblem::Names()),

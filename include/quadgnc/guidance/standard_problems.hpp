@@ -11,6 +11,16 @@
 //   tracking-figure8-N10      as above with N 10
 //   tbvp-tilt-N150            the same move as tbvp-thesis-N150 with the separable
 //                             `tilt` preset (see MpcPreset::kTilt)
+//   tbvp-pillar-N100          TBVP preset, N 100, origin -> (10, 10, 10) around a
+//                             pillar (radius 1 m) through (5, 5): general rows
+//   tracking-forest-N50       Tracking, N 50, start (0, 0, 2), pref moving at
+//                             1.5 m/s along x through the 30-pillar forest of
+//                             scenarios/obstacle-forest.toml: general rows
+// The obstacle problems carry the rows of one linearisation (the route of
+// world::plan_route, clearance 0.577 m: the Borea's radius plus the default
+// margin), frozen: the receding-horizon run shifts them by one stage per
+// sample with the horizon (the last stage's rows repeated), as the in-loop
+// guidance would shift its linearisation.
 // All: Ts = 0.1 s, the thesis bounds, a_{-1} = 0, at rest. References are
 // sampled at the stage times t0 + k Ts.
 //
@@ -29,12 +39,13 @@
 #include <vector>
 
 #include "quadgnc/guidance/mpc_formulation.hpp"
+#include "quadgnc/world/obstacle_map.hpp"
 
 namespace quadgnc::guidance {
 
 class StandardProblem {
  public:
-  /// The six names above, in that order.
+  /// The eight names above, in that order.
   [[nodiscard]] static std::vector<std::string> Names();
   /// Throws quadgnc::InputError("problem", ...) for an unknown name.
   explicit StandardProblem(const std::string& name);
@@ -51,9 +62,13 @@ class StandardProblem {
   bool advance(MpcFormulation& f, const Eigen::Vector3d& a0_mps2) const;
   /// Writes the references of f for its t0_s and horizon.
   void sample_references(MpcFormulation& f) const;
+  /// Moves f's position rows one stage earlier (the last stage keeps its own).
+  static void shift_rows(MpcFormulation& f);
 
  private:
-  enum class Kind { kTbvp, kStep, kFigure8 };
+  enum class Kind { kTbvp, kStep, kFigure8, kLine };
+  // The rows of one linearisation about the route from p0 to `goal`.
+  void add_obstacle_rows(const world::ObstacleMap& map, const Eigen::Vector3d& goal_m);
   std::string name_;
   Kind kind_ = Kind::kTbvp;
   MpcFormulation initial_;
