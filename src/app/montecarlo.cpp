@@ -109,6 +109,7 @@ DispersionDraw draw_dispersion(const MonteCarloConfig& s, std::uint64_t seed) {
   d.velocity_offset_mps.z() = std::abs(d.velocity_offset_mps.z());
   d.sensor_noise_scale = s.sensor_noise_scale;
   d.sensor_seed = splitmix64(seed ^ 0x5e4503ULL);  // independent of the draws above
+  if (s.forest_seed) d.forest_seed = splitmix64(seed ^ 0xf02e57ULL) | 1ULL;  // never 0
   return d;
 }
 
@@ -121,6 +122,20 @@ flight::FlightConfig apply_dispersion(const flight::FlightConfig& nominal,
   c.disturbances.constant_force_local_N += d.wind_force_local_N;
   c.initial.position_m += d.position_offset_m;
   c.initial.velocity_mps += d.velocity_offset_mps;
+  if (d.forest_seed != 0 && c.forest) {
+    // A new forest, clear of this run's start; the other obstacles stay.
+    auto& list = c.obstacles.obstacles;
+    list.erase(std::remove_if(list.begin(), list.end(),
+                              [](const world::Obstacle& o) {
+                                return o.label.rfind("obstacles.forest[", 0) == 0;
+                              }),
+               list.end());
+    c.forest->seed = d.forest_seed;
+    const Eigen::Vector3d target = c.target.given ? c.target.position_m : c.initial.position_m;
+    for (auto& p : world::generate_forest(*c.forest, c.initial.position_m, target)) {
+      list.push_back(std::move(p));
+    }
+  }
   if (c.sensors) {
     // A fresh noise and bias realisation per run (the sensor seed follows the
     // run's), with every noise level scaled by sensor_noise_scale.

@@ -48,6 +48,7 @@ void read_vehicle(TableReader t, model::VehicleConfig& v) {
     }
   }
   v.arm_length_m = t.number("arm_length_m", v.arm_length_m, NumberCheck::kPositive);
+  v.radius_m = t.number("radius_m", v.radius_m, NumberCheck::kNonNegative);
   v.propeller_diameter_m =
       t.number("propeller_diameter_m", v.propeller_diameter_m, NumberCheck::kPositive);
   v.height_m = t.number("height_m", v.height_m, NumberCheck::kPositive);
@@ -136,6 +137,8 @@ void read_guidance(TableReader t, flight::GuidanceConfig& g) {
   m.solver_active_set_limit =
       static_cast<int>(t.integer("solver_active_set_limit", m.solver_active_set_limit, 0, 1000));
   m.solver_polish = t.boolean("solver_polish", m.solver_polish);
+  g.obstacle_margin_m =
+      t.number("obstacle_margin_m", g.obstacle_margin_m, NumberCheck::kNonNegative);
 
   auto poly = t.table("polynomial");
   g.polynomial.t_min_s = poly.number("t_min_s", g.polynomial.t_min_s, NumberCheck::kPositive);
@@ -479,11 +482,142 @@ void read_montecarlo(TableReader t, MonteCarloConfig& m) {
   m.sensor_noise_scale =
       t.number("sensor_noise_scale", m.sensor_noise_scale, NumberCheck::kNonNegative);
   m.wall_clock_budgets = t.boolean("wall_clock_budgets", m.wall_clock_budgets);
+  m.forest_seed = t.boolean("forest_seed", m.forest_seed);
   m.success_final_error_m =
       t.number("success_final_error_m", m.success_final_error_m, NumberCheck::kPositive);
   m.success_min_altitude_m = t.number("success_min_altitude_m", m.success_min_altitude_m);
   t.finish();
   m.validate();
+}
+
+/// The forest's keys of `t` (its `type` already read when it is an
+/// [[obstacles]] entry); the caller finishes `t`.
+world::ForestConfig read_forest_keys(TableReader& t) {
+  world::ForestConfig f;
+  f.seed = static_cast<std::uint64_t>(t.integer("seed", 1, 0, INT64_MAX));
+  const auto count = t.integer("count");
+  if (!count) t.fail("count", "is required (the number of pillars)");
+  if (*count < 0 || *count > 1000) {
+    t.fail("count", "must be in [0, 1000], got " + std::to_string(*count));
+  }
+  f.count = static_cast<int>(*count);
+  const auto lo = t.vec2("region_min_m");
+  if (!lo) t.fail("region_min_m", "is required ([x, y] of the region's corner)");
+  const auto hi = t.vec2("region_max_m");
+  if (!hi) t.fail("region_max_m", "is required ([x, y] of the region's far corner)");
+  f.region_min_m = *lo;
+  f.region_max_m = *hi;
+  if (!(hi->x() > lo->x()) || !(hi->y() > lo->y())) {
+    t.fail("region_max_m", "must exceed region_min_m in x and in y");
+  }
+  f.radius_min_m = t.number("radius_min_m", f.radius_min_m, NumberCheck::kPositive);
+  f.radius_max_m = t.number("radius_max_m", f.radius_max_m, NumberCheck::kPositive);
+  if (f.radius_max_m < f.radius_min_m) t.fail("radius_max_m", "must not be below radius_min_m");
+  f.height_m = t.number("height_m", f.height_m, NumberCheck::kPositive, /*allow_infinite=*/true);
+  f.keep_clear_m = t.number("keep_clear_m", f.keep_clear_m, NumberCheck::kNonNegative);
+  return f;
+}
+
+/// One [[obstacles]] shape (its `type` already read).
+world::Obstacle read_shape(TableReader& t, const std::string& type) {
+  const std::string& label = t.path();
+  auto required_number = [&t](std::string_view key, NumberCheck check) {
+    const auto v = t.number(key, check);
+    if (!v) t.fail(key, "is required");
+    return *v;
+  };
+  auto z_range = [&t](double& z_min, double& z_max) {
+    z_min = t.number("z_min_m", 0.0, NumberCheck::kFinite);
+    z_max = t.number("z_max_m", world::kInf, NumberCheck::kFinite, /*allow_infinite=*/true);
+    if (!(z_max > z_min)) t.fail("z_max_m", "must be above z_min_m");
+  };
+  if (type == "cylinder") {
+    const auto c = t.vec2("center_m");
+    if (!c) t.fail("center_m", "is required ([x, y] of the axis)");
+    const double r = required_number("radius_m", NumberCheck::kPositive);
+    double z_min = 0.0, z_max = world::kInf;
+    z_range(z_min, z_max);
+    return world::make_cylinder(*c, r, z_min, z_max, label);
+  }
+  if (type == "box") {
+    const auto lo = t.vec3("min_m");
+    if (!lo) t.fail("min_m", "is required ([x, y, z] of the corner before the turn)");
+    const auto hi = t.vec3("max_m");
+    if (!hi) t.fail("max_m", "is required ([x, y, z] of the far corner before the turn)");
+    const double yaw = t.number("yaw_deg", 0.0);
+    return world::make_box(*lo, *hi, yaw, label);
+  }
+  if (type == "sphere") {
+    const auto c = t.vec3("center_m");
+    if (!c) t.fail("center_m", "is required ([x, y, z])");
+    return world::make_sphere(*c, required_number("radius_m", NumberCheck::kPositive), label);
+  }
+  const auto v = t.vec2_list("vertices_m");
+  if (!v) t.fail("vertices_m", "is required ([[x, y], ...], a convex polygon)");
+  double z_min = 0.0, z_max = world::kInf;
+  z_range(z_min, z_max);
+  return world::make_prism(*v, z_min, z_max, label);
+}
+
+/// [[obstacles]] (shapes; an entry of type "forest"), [obstacles.forest]
+/// and [geofence]. TOML files an [obstacles.forest] written after the
+/// [[obstacles]] entries under the last entry: it is read as the forest
+/// all the same. The forest's pillars follow the shapes.
+void read_obstacles(TableReader& root, flight::FlightConfig& c) {
+  std::optional<world::ForestConfig> forest;
+  auto set_forest = [&forest](TableReader& t) {
+    if (forest) {
+      throw InputError(t.path(),
+                       "a second forest (give one [obstacles.forest] or one "
+                       "[[obstacles]] entry of type \"forest\")");
+    }
+    forest = read_forest_keys(t);
+    t.finish();
+  };
+  if (root.is_table("obstacles")) {
+    TableReader t = root.table("obstacles");
+    if (auto f = t.table("forest"); f.present()) set_forest(f);
+    t.finish();
+  } else {
+    for (TableReader& t : root.tables("obstacles")) {
+      const std::string type =
+          t.string("type", "", {"cylinder", "box", "sphere", "prism", "forest"});
+      if (type.empty()) {
+        t.fail("type",
+               "is required (\"cylinder\", \"box\", \"sphere\", \"prism\" or "
+               "\"forest\")");
+      }
+      if (type == "forest") {
+        set_forest(t);
+        continue;
+      }
+      if (t.is_table("forest")) {
+        TableReader f = t.table("forest", "obstacles.forest");
+        set_forest(f);
+      }
+      c.obstacles.obstacles.push_back(read_shape(t, type));
+      t.finish();
+    }
+  }
+  if (forest) {
+    const Eigen::Vector3d target = c.target.given ? c.target.position_m : c.initial.position_m;
+    for (auto& p : world::generate_forest(*forest, c.initial.position_m, target)) {
+      c.obstacles.obstacles.push_back(std::move(p));
+    }
+    c.forest = forest;
+  }
+
+  TableReader g = root.table("geofence");
+  if (g.present()) {
+    if (auto p = g.vec2_list("polygon_m")) c.obstacles.geofence.polygon_m = *p;
+    c.obstacles.geofence.z_max_m =
+        g.number("z_max_m", world::kInf, NumberCheck::kPositive, /*allow_infinite=*/true);
+    g.finish();
+    if (!c.obstacles.geofence.enabled()) {
+      throw InputError("geofence", "needs polygon_m or a finite z_max_m");
+    }
+    world::validate(c.obstacles.geofence);
+  }
 }
 
 }  // namespace
@@ -527,6 +661,7 @@ flight::FlightConfig parse_scenario(std::string_view toml_text, const std::strin
   }
 
   read_guidance(root.table("guidance"), c.guidance);
+  read_obstacles(root, c);
   read_reference(root.table("reference"), c.guidance.reference, base_dir,
                  c.guidance.bounds.position_min_m.z());
   read_disturbances(root.table("disturbances"), c.disturbances, c.model_errors,
@@ -548,6 +683,9 @@ flight::FlightConfig parse_scenario(std::string_view toml_text, const std::strin
                        "must be at most " + std::to_string(c.max_plausible_force_N()) +
                            " N (10 times the vehicle's weight m g), got " +
                            std::to_string(unused.wind_force_max_N));
+    }
+    if (unused.forest_seed && !c.forest) {
+      throw InputError("montecarlo.forest_seed", "needs a forest ([obstacles.forest]) to redraw");
     }
   }
 

@@ -61,6 +61,12 @@ bool TableReader::has(std::string_view key) const {
   return table_ != nullptr && table_->contains(key);
 }
 
+bool TableReader::is_table(std::string_view key) const {
+  if (table_ == nullptr) return false;
+  const toml::node* node = table_->get(key);
+  return node != nullptr && node->is_table();
+}
+
 std::string TableReader::where(const toml::node& node) const {
   const auto& begin = node.source().begin;
   if (begin.line == 0) return "";
@@ -202,6 +208,40 @@ Eigen::Vector3d TableReader::vec3(std::string_view key, const Eigen::Vector3d& f
   return vec3(key).value_or(fallback);
 }
 
+std::optional<Eigen::Vector2d> TableReader::vec2(std::string_view key) {
+  const auto v = numbers(key);
+  if (!v) return std::nullopt;
+  if (v->size() != 2) {
+    fail(key, "must be a 2-vector [x, y], got " + std::to_string(v->size()) + " elements");
+  }
+  return Eigen::Vector2d((*v)[0], (*v)[1]);
+}
+
+std::optional<std::vector<Eigen::Vector2d>> TableReader::vec2_list(std::string_view key) {
+  const toml::node* node = lookup(key);
+  if (node == nullptr) return std::nullopt;
+  const auto* arr = node->as_array();
+  if (arr == nullptr)
+    fail(key, "must be an array of 2-vectors [[x, y], ...], got " + type_name(*node));
+  std::vector<Eigen::Vector2d> out;
+  for (std::size_t i = 0; i < arr->size(); ++i) {
+    const auto* row = arr->get(i)->as_array();
+    if (row == nullptr || row->size() != 2) {
+      fail(key, "element " + std::to_string(i) + " must be a 2-vector [x, y]");
+    }
+    Eigen::Vector2d v;
+    for (int j = 0; j < 2; ++j) {
+      const auto d = as_double(*row->get(static_cast<std::size_t>(j)));
+      if (!d || !std::isfinite(*d)) {
+        fail(key, "element " + std::to_string(i) + " must hold finite numbers");
+      }
+      v[j] = *d;
+    }
+    out.push_back(v);
+  }
+  return out;
+}
+
 std::optional<std::vector<Eigen::Vector3d>> TableReader::vec3_list(std::string_view key) {
   const toml::node* node = lookup(key);
   if (node == nullptr) return std::nullopt;
@@ -249,12 +289,13 @@ std::optional<std::vector<std::vector<std::string>>> TableReader::string_lists(
   return out;
 }
 
-TableReader TableReader::table(std::string_view key) {
+TableReader TableReader::table(std::string_view key, const std::string& path) {
   const toml::node* node = lookup(key);
-  if (node == nullptr) return TableReader(nullptr, field(key));
+  const std::string name = path.empty() ? field(key) : path;
+  if (node == nullptr) return TableReader(nullptr, name);
   const auto* t = node->as_table();
   if (t == nullptr) fail(key, "must be a table, got " + type_name(*node));
-  return TableReader(t, field(key));
+  return TableReader(t, name);
 }
 
 std::vector<TableReader> TableReader::tables(std::string_view key) {

@@ -48,6 +48,8 @@ class TableReader {
 
   [[nodiscard]] bool present() const { return table_ != nullptr; }
   [[nodiscard]] bool has(std::string_view key) const;
+  /// The key holds a table (`[a.key]`), not an array of tables or a value.
+  [[nodiscard]] bool is_table(std::string_view key) const;
 
   /// A number (TOML integer or float). NaN and infinities are rejected
   /// unless `allow_infinite`, in which case +-inf (TOML `inf`) is accepted.
@@ -71,6 +73,12 @@ class TableReader {
   std::optional<Eigen::Vector3d> vec3(std::string_view key);
   Eigen::Vector3d vec3(std::string_view key, const Eigen::Vector3d& fallback);
 
+  /// A 2-vector of finite numbers, e.g. `center_m = [3, 4]`.
+  std::optional<Eigen::Vector2d> vec2(std::string_view key);
+
+  /// An array of 2-vectors, e.g. `polygon_m = [[0,0],[4,0],[4,3]]`.
+  std::optional<std::vector<Eigen::Vector2d>> vec2_list(std::string_view key);
+
   /// An array of finite numbers of any length (>= min_length).
   std::optional<std::vector<double>> numbers(std::string_view key, std::size_t min_length = 0);
 
@@ -80,8 +88,9 @@ class TableReader {
   /// An array of arrays of strings, e.g. `pairs = [["x","z"],["y","x"]]`.
   std::optional<std::vector<std::vector<std::string>>> string_lists(std::string_view key);
 
-  /// A sub-table (absent -> a reader over nothing).
-  TableReader table(std::string_view key);
+  /// A sub-table (absent -> a reader over nothing). `path` names it in
+  /// errors instead of this table's path + key when given.
+  TableReader table(std::string_view key, const std::string& path = "");
 
   /// An array of tables (`[[gusts]]`); absent -> empty.
   std::vector<TableReader> tables(std::string_view key);

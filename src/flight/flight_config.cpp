@@ -230,6 +230,33 @@ void FlightConfig::validate() const {
       *guidance.mpc.control_horizon > *guidance.mpc.horizon) {
     throw InputError("guidance.control_horizon", "must not exceed guidance.horizon");
   }
+  check_obstacles();
+}
+
+void FlightConfig::check_obstacles() const {
+  if (!(guidance.obstacle_margin_m >= 0.0) || !std::isfinite(guidance.obstacle_margin_m)) {
+    throw InputError("guidance.obstacle_margin_m",
+                     "must be finite and >= 0 (got " + num(guidance.obstacle_margin_m) + ")");
+  }
+  world::validate(obstacles.geofence);
+  if (obstacles.empty()) return;
+  const double needed = vehicle.collision_radius_m() + guidance.obstacle_margin_m;
+  auto check_point = [&](const Eigen::Vector3d& p, const char* field) {
+    const std::string blocker = world::conflict_at(obstacles, p, needed);
+    if (blocker.empty()) return;
+    const double clear = world::clearance(obstacles, p, 0.0);
+    const std::string what =
+        blocker == "geofence"
+            ? (world::geofence_distance(obstacles.geofence, p) < 0.0 ? "is outside the geofence"
+                                                                     : "is too near the geofence")
+            : (clear < 0.0 ? "is inside " + blocker : "is too near " + blocker);
+    throw InputError(field, what + " (clearance " + num(clear) + " m, needs " + num(needed) +
+                                " m: vehicle radius " + num(vehicle.collision_radius_m()) +
+                                " m + guidance.obstacle_margin_m " +
+                                num(guidance.obstacle_margin_m) + " m)");
+  };
+  check_point(initial.position_m, "initial.position_m");
+  if (target.given) check_point(target.position_m, "target.position_m");
 }
 
 }  // namespace quadgnc::flight

@@ -204,6 +204,12 @@ struct FlightConfig {
   /// rotor fault efficiencies in [0, 1]. InputError names the scenario key,
   /// e.g. "disturbances.force_local_n", with the range.
   void check_plausible() const;
+  /// Obstacles (part of validate()): guidance.obstacle_margin_m finite and
+  /// >= 0, the geofence valid, and the start ("initial.position_m") and the
+  /// target ("target.position_m") at least vehicle.collision_radius_m() +
+  /// guidance.obstacle_margin_m clear of every obstacle (the reason names
+  /// it, world::conflict_at) and inside the geofence.
+  void check_obstacles() const;
   /// kPlausibleWeights times the nominal weight m g (N).
   [[nodiscard]] double max_plausible_force_N() const;
   /// max_plausible_force_N() times the arm length (N m).
