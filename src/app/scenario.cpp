@@ -580,6 +580,10 @@ void read_obstacles(TableReader& root, flight::FlightConfig& c) {
     t.finish();
   } else {
     for (TableReader& t : root.tables("obstacles")) {
+      if (t.is_table("forest")) {  // [obstacles.forest] after this entry
+        TableReader f = t.table("forest", "obstacles.forest");
+        set_forest(f);
+      }
       const std::string type =
           t.string("type", "", {"cylinder", "box", "sphere", "prism", "forest"});
       if (type.empty()) {
@@ -590,10 +594,6 @@ void read_obstacles(TableReader& root, flight::FlightConfig& c) {
       if (type == "forest") {
         set_forest(t);
         continue;
-      }
-      if (t.is_table("forest")) {
-        TableReader f = t.table("forest", "obstacles.forest");
-        set_forest(f);
       }
       c.obstacles.obstacles.push_back(read_shape(t, type));
       t.finish();

@@ -309,3 +309,185 @@ TEST(Scenario, ImplausibleDisturbancesAreRejectedWithTheRange) {
 
 }  // namespace
 }  // namespace quadgnc::app
+
+namespace quadgnc::app {
+namespace {
+
+const char* kObstacleBase = R"(
+name = "obstacles"
+[initial]
+position_m = [0, 0, 1]
+[target]
+position_m = [10, 0, 1]
+[guidance]
+method = "tbvp"
+)";
+
+TEST(ScenarioObstacles, EveryShapeGeofenceAndRadiusKey) {
+  const flight::FlightConfig c = parse_scenario(std::string(R"(
+name = "obstacles"
+[initial]
+position_m = [0, 0, 1]
+[target]
+position_m = [10, 0, 1]
+[guidance]
+method = "tbvp"
+obstacle_margin_m = 0.3
+[vehicle]
+radius_m = 0.4
+[[obstacles]]
+type = "cylinder"
+center_m = [5, 3]
+radius_m = 0.5
+[[obstacles]]
+type = "box"
+min_m = [5, -6, 0]
+max_m = [6, -4, 3]
+yaw_deg = 30
+[[obstacles]]
+type = "sphere"
+center_m = [5, 8, 2]
+radius_m = 1
+[[obstacles]]
+type = "prism"
+vertices_m = [[2, 5], [2.5, 6], [3, 5]]
+z_min_m = 1
+z_max_m = 2
+[[obstacles]]
+type = "cylinder"
+center_m = [8, 5]
+radius_m = 0.5
+z_min_m = 1
+z_max_m = 4
+[geofence]
+polygon_m = [[-2, -10], [12, -10], [12, 10], [-2, 10]]
+z_max_m = 8
+)"),
+                                                "obstacles.toml");
+  EXPECT_DOUBLE_EQ(c.vehicle.radius_m, 0.4);
+  EXPECT_DOUBLE_EQ(c.vehicle.collision_radius_m(), 0.4);
+  EXPECT_DOUBLE_EQ(c.guidance.obstacle_margin_m, 0.3);
+  const auto& o = c.obstacles.obstacles;
+  ASSERT_EQ(o.size(), 5u);
+  EXPECT_FALSE(c.forest.has_value());
+  EXPECT_EQ(o[0].shape, world::ObstacleShape::kCylinder);
+  EXPECT_EQ(o[0].label, "obstacles[0]");
+  EXPECT_EQ(o[0].center_m.head<2>(), Eigen::Vector2d(5, 3));
+  EXPECT_DOUBLE_EQ(o[0].radius_m, 0.5);
+  EXPECT_EQ(o[0].z_min_m, 0.0);          // default
+  EXPECT_EQ(o[0].z_max_m, world::kInf);  // default
+  EXPECT_EQ(o[1].shape, world::ObstacleShape::kBox);
+  EXPECT_DOUBLE_EQ(o[1].yaw_deg, 30.0);
+  EXPECT_EQ(o[1].box_max_m, Eigen::Vector3d(6, -4, 3));
+  EXPECT_EQ(o[2].shape, world::ObstacleShape::kSphere);
+  EXPECT_EQ(o[2].center_m, Eigen::Vector3d(5, 8, 2));
+  EXPECT_EQ(o[3].shape, world::ObstacleShape::kPrism);
+  EXPECT_EQ(o[3].vertices_m.size(), 3u);
+  EXPECT_EQ(o[3].z_min_m, 1.0);
+  EXPECT_EQ(o[3].z_max_m, 2.0);
+  EXPECT_EQ(o[4].label, "obstacles[4]");
+  EXPECT_EQ(o[4].z_max_m, 4.0);
+  EXPECT_EQ(c.obstacles.geofence.polygon_m.size(), 4u);
+  EXPECT_EQ(c.obstacles.geofence.z_max_m, 8.0);
+}
+
+TEST(ScenarioObstacles, DefaultsWithoutObstacles) {
+  const flight::FlightConfig c = parse_scenario(kObstacleBase, "obstacles.toml");
+  EXPECT_TRUE(c.obstacles.empty());
+  EXPECT_FALSE(c.forest.has_value());
+  EXPECT_DOUBLE_EQ(c.guidance.obstacle_margin_m, 0.2);
+  EXPECT_DOUBLE_EQ(c.vehicle.radius_m, 0.0);
+  EXPECT_DOUBLE_EQ(c.vehicle.collision_radius_m(),
+                   c.vehicle.arm_length_m + 0.5 * c.vehicle.propeller_diameter_m);
+}
+
+const char* kForestKeys = R"(
+seed = 7
+count = 12
+region_min_m = [2, -6]
+region_max_m = [8, 6]
+radius_min_m = 0.2
+radius_max_m = 0.4
+height_m = 5
+keep_clear_m = 1.5
+)";
+const char* kPillar = "[[obstacles]]\ntype = \"cylinder\"\ncenter_m = [5, 20]\nradius_m = 1\n";
+
+TEST(ScenarioObstacles, ForestInEverySpellingGivesTheSamePillars) {
+  const std::string alone = std::string(kObstacleBase) + "[obstacles.forest]" + kForestKeys;
+  const std::string after =
+      std::string(kObstacleBase) + kPillar + "[obstacles.forest]" + kForestKeys;
+  const std::string entry =
+      std::string(kObstacleBase) + kPillar + "[[obstacles]]\ntype = \"forest\"" + kForestKeys;
+  const flight::FlightConfig a = parse_scenario(alone, "forest.toml");
+  const flight::FlightConfig b = parse_scenario(after, "forest.toml");
+  const flight::FlightConfig e = parse_scenario(entry, "forest.toml");
+  ASSERT_TRUE(a.forest.has_value());
+  ASSERT_TRUE(b.forest.has_value());
+  ASSERT_TRUE(e.forest.has_value());
+  EXPECT_EQ(a.forest->seed, 7u);
+  EXPECT_EQ(a.forest->count, 12);
+  EXPECT_EQ(a.forest->region_min_m, Eigen::Vector2d(2, -6));
+  EXPECT_EQ(a.forest->region_max_m, Eigen::Vector2d(8, 6));
+  EXPECT_DOUBLE_EQ(a.forest->radius_min_m, 0.2);
+  EXPECT_DOUBLE_EQ(a.forest->radius_max_m, 0.4);
+  EXPECT_DOUBLE_EQ(a.forest->height_m, 5.0);
+  EXPECT_DOUBLE_EQ(a.forest->keep_clear_m, 1.5);
+  ASSERT_EQ(a.obstacles.obstacles.size(), 12u);
+  ASSERT_EQ(b.obstacles.obstacles.size(), 13u);
+  ASSERT_EQ(e.obstacles.obstacles.size(), 13u);
+  EXPECT_EQ(b.obstacles.obstacles[0].label, "obstacles[0]");  // shapes first
+  for (std::size_t i = 0; i < 12; ++i) {
+    const auto& p = a.obstacles.obstacles[i];
+    EXPECT_EQ(p.label, "obstacles.forest[" + std::to_string(i) + "]");
+    EXPECT_EQ(p.z_max_m, 5.0);
+    EXPECT_EQ(p.center_m, b.obstacles.obstacles[i + 1].center_m);
+    EXPECT_EQ(p.center_m, e.obstacles.obstacles[i + 1].center_m);
+    EXPECT_GE((p.center_m.head<2>() - Eigen::Vector2d(0, 0)).norm() - p.radius_m, 1.5);
+    EXPECT_GE((p.center_m.head<2>() - Eigen::Vector2d(10, 0)).norm() - p.radius_m, 1.5);
+  }
+  // Errors inside the forest table name it as written.
+  EXPECT_NE(error_of(std::string(kObstacleBase) + kPillar +
+                     "[obstacles.forest]\ncount = 3\nregion_min_m = [2, 2]\n")
+                .find("obstacles.forest.region_max_m"),
+            std::string::npos);
+}
+
+TEST(ScenarioObstacles, MonteCarloForestSeedKey) {
+  const std::string text = std::string(kObstacleBase) + "[obstacles.forest]" + kForestKeys +
+                           "[montecarlo]\nforest_seed = true\n";
+  EXPECT_TRUE(parse_montecarlo_config(text, "forest.toml").forest_seed);
+  EXPECT_NO_THROW((void)parse_scenario(text, "forest.toml"));
+  EXPECT_FALSE(parse_montecarlo_config(kObstacleBase, "forest.toml").forest_seed);
+  EXPECT_NE(error_of(std::string(kObstacleBase) + "[montecarlo]\nforest_seed = true\n")
+                .find("montecarlo.forest_seed"),
+            std::string::npos);
+}
+
+TEST(ScenarioObstacles, StartAndTargetConflictsNameFieldAndObstacle) {
+  const std::string pillar_on_target =
+      std::string(kObstacleBase) +
+      "[[obstacles]]\ntype = \"sphere\"\ncenter_m = [5, 5, 5]\nradius_m = 1\n"
+      "[[obstacles]]\ntype = \"cylinder\"\ncenter_m = [10.3, 0]\nradius_m = 0.5\n";
+  const std::string msg = error_of(pillar_on_target);
+  EXPECT_NE(msg.find("target.position_m"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("obstacles[1]"), std::string::npos) << msg;
+  const std::string fence =
+      error_of(std::string(kObstacleBase) +
+               "[geofence]\npolygon_m = [[1, -3], [12, -3], [12, 3], [1, 3]]\n");
+  EXPECT_NE(fence.find("initial.position_m"), std::string::npos) << fence;
+  EXPECT_NE(fence.find("geofence"), std::string::npos) << fence;
+  // The margin counts: 0.9 m from the surface is clear with the defaults
+  // (0.377 + 0.2 m), not with a 1 m margin.
+  const std::string near =
+      std::string(kObstacleBase) +
+      "[[obstacles]]\ntype = \"cylinder\"\ncenter_m = [10, 1.4]\nradius_m = 0.5\n";
+  EXPECT_EQ(error_of(near), "");
+  std::string wide = near;
+  wide.replace(wide.find("method = \"tbvp\""), 15, "method = \"tbvp\"\nobstacle_margin_m = 1");
+  EXPECT_NE(error_of(wide).find("target.position_m: is too near obstacles[0]"), std::string::npos)
+      << error_of(wide);
+}
+
+}  // namespace
+}  // namespace quadgnc::app
