@@ -101,6 +101,58 @@ TEST(MonteCarlo, SensorNoiseIsScaledAndRedrawnPerRun) {
   EXPECT_FALSE(apply_dispersion(flight::FlightConfig{}, d0).sensors.has_value());
 }
 
+TEST(MonteCarlo, ForestSeedRedrawsThePillarsPerRunAndKeepsTheShapes) {
+  const flight::FlightConfig nominal = parse_scenario(R"(
+[initial]
+position_m = [0, 0, 1]
+[target]
+position_m = [20, 0, 1]
+[guidance]
+method = "tbvp"
+[[obstacles]]
+type = "sphere"
+center_m = [10, 30, 2]
+radius_m = 1
+[obstacles.forest]
+seed = 3
+count = 20
+region_min_m = [3, -8]
+region_max_m = [17, 8]
+[montecarlo]
+forest_seed = true
+)",
+                                                      "forest.toml");
+  ASSERT_EQ(nominal.obstacles.obstacles.size(), 21u);
+  MonteCarloConfig s;
+  s.position_m = 0.3;
+  const DispersionDraw off = draw_dispersion(s, run_seed(5, 0));
+  EXPECT_EQ(off.forest_seed, 0u);
+  EXPECT_EQ(apply_dispersion(nominal, off).obstacles.obstacles[5].center_m,
+            nominal.obstacles.obstacles[5].center_m);  // forest_seed = false: the scenario's
+  s.forest_seed = true;
+  const DispersionDraw d0 = draw_dispersion(s, run_seed(5, 0));
+  const DispersionDraw d1 = draw_dispersion(s, run_seed(5, 1));
+  // The other draws do not move with forest_seed.
+  EXPECT_EQ(d0.position_offset_m, off.position_offset_m);
+  EXPECT_EQ(d0.sensor_seed, off.sensor_seed);
+  EXPECT_NE(d0.forest_seed, 0u);
+  EXPECT_NE(d0.forest_seed, d1.forest_seed);
+  EXPECT_EQ(d0.forest_seed, draw_dispersion(s, run_seed(5, 0)).forest_seed);
+  const flight::FlightConfig c0 = apply_dispersion(nominal, d0);
+  const flight::FlightConfig c1 = apply_dispersion(nominal, d1);
+  const flight::FlightConfig again = apply_dispersion(nominal, d0);
+  for (const auto* c : {&c0, &c1}) {
+    ASSERT_EQ(c->obstacles.obstacles.size(), 21u);
+    EXPECT_EQ(c->obstacles.obstacles[0].label, "obstacles[0]");  // the sphere stays
+    EXPECT_EQ(c->obstacles.obstacles[0].center_m, Eigen::Vector3d(10, 30, 2));
+    EXPECT_EQ(c->forest->seed, c == &c0 ? d0.forest_seed : d1.forest_seed);
+    EXPECT_NO_THROW(c->validate());  // clear of the run's own start
+  }
+  EXPECT_NE(c0.obstacles.obstacles[1].center_m, nominal.obstacles.obstacles[1].center_m);
+  EXPECT_NE(c0.obstacles.obstacles[1].center_m, c1.obstacles.obstacles[1].center_m);
+  EXPECT_EQ(c0.obstacles.obstacles[7].center_m, again.obstacles.obstacles[7].center_m);
+}
+
 TEST(MonteCarlo, CampaignIsIndependentOfTheThreadCount) {
   const flight::FlightConfig nominal = parse_scenario(R"(
 name = "hop"
