@@ -477,6 +477,11 @@ TEST(ScenarioObstacles, StartAndTargetConflictsNameFieldAndObstacle) {
                "[geofence]\npolygon_m = [[1, -3], [12, -3], [12, 3], [1, 3]]\n");
   EXPECT_NE(fence.find("initial.position_m"), std::string::npos) << fence;
   EXPECT_NE(fence.find("geofence"), std::string::npos) << fence;
+  // The message docs/scenario-reference.md shows.
+  EXPECT_EQ(error_of(std::string(kObstacleBase) +
+                     "[[obstacles]]\ntype = \"cylinder\"\ncenter_m = [10, 0.2]\nradius_m = 0.5\n"),
+            "target.position_m: is inside obstacles[0] (clearance -0.3 m, needs 0.577 m: vehicle "
+            "radius 0.377 m + guidance.obstacle_margin_m 0.2 m)");
   // The margin counts: 0.9 m from the surface is clear with the defaults
   // (0.377 + 0.2 m), not with a 1 m margin.
   const std::string near =
