@@ -444,15 +444,13 @@ Route plan_route(const ObstacleMap& map, const Eigen::Vector3d& start_m,
   std::reverse(raw.begin(), raw.end());
   raw.push_back(target_m);
 
-  // Greedy line of sight: from each kept point, the farthest point reached
-  // before the first blocked shortcut.
+  // Greedy line of sight: from each kept point, the farthest point of the
+  // grid path it sees.
   std::vector<Eigen::Vector3d> points{raw.front()};
   std::size_t anchor = 0;
   while (anchor + 1 < raw.size()) {
-    std::size_t next = anchor + 1;
-    while (next + 1 < raw.size() && segment_clear(map, walls, raw[anchor], raw[next + 1], clr)) {
-      ++next;
-    }
+    std::size_t next = raw.size() - 1;
+    while (next > anchor + 1 && !segment_clear(map, walls, raw[anchor], raw[next], clr)) --next;
     points.push_back(raw[next]);
     anchor = next;
   }
