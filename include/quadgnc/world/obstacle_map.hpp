@@ -122,8 +122,7 @@ struct ObstacleMap {
 /// Clearance of a body of radius `radius_m` centred at p: the least surface
 /// to surface distance to every obstacle and to the geofence boundary
 /// (negative: contact). `nearest` (optional) receives the index of the
-/// obstacle that sets it, or -1 for the geofence (and for an empty map,
-/// whose clearance is +inf).
+/// obstacle that sets it, or -1 for the geofence.
 [[nodiscard]] double clearance(const ObstacleMap& map, const Eigen::Vector3d& p_m,
                                double radius_m, int* nearest = nullptr);
 
