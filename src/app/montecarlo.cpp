@@ -167,7 +167,10 @@ bool run_succeeded(const flight::FlightSummary& s, const MonteCarloConfig& setti
   const bool good_verdict = s.verdict == flight::Verdict::kArrived ||
                             s.verdict == flight::Verdict::kTracked ||
                             s.verdict == flight::Verdict::kLanded;
-  return good_verdict && s.status != "diverged" && std::isfinite(s.final_position_error_m) &&
+  // No contact with an obstacle at all (a collision after an earlier
+  // failure keeps that failure's verdict, but is a failure as well).
+  return good_verdict && s.collisions == 0 && s.status != "diverged" &&
+         std::isfinite(s.final_position_error_m) &&
          s.final_position_error_m < settings.success_final_error_m &&
          s.min_altitude_m >= settings.success_min_altitude_m;
 }

@@ -9,6 +9,8 @@ namespace quadgnc::guidance {
 namespace {
 
 constexpr double kTimeEps = 1e-9;
+// Successions of the plan made before departure (not in flight).
+constexpr int kPreflightSuccessions = 10;
 
 // A plan is flown when the solver solved it to its tolerances, or stopped
 // at a limit with every residual within 1e3 times them (kSolvedInaccurate:
@@ -57,6 +59,7 @@ MpcGuidance::MpcGuidance(const MpcGuidanceConfig& config)
   solver_.setup(f_, config_.solver);
   plan_a_.assign(static_cast<std::size_t>(f_.horizon), Eigen::Vector3d::Zero());
   plan_a_.clear();
+  if (obstacles_on_ && config_.mode == MpcGuidanceConfig::Mode::kTbvp) plan_before_departure();
 }
 
 void MpcGuidance::setup_obstacles() {
@@ -87,6 +90,26 @@ void MpcGuidance::setup_obstacles() {
     rc.clearance_m = c;
     route_ = world::plan_route(config_.obstacles, config_.start_m, config_.target_m, rc);
   }
+}
+
+void MpcGuidance::plan_before_departure() {
+  // The first plan, before the flight, from the start at rest at the
+  // departure time: the route's linearisation converged by successions (the
+  // route's timing is a guess; the optimum's differs by metres). The first
+  // sample in flight then linearises about it and re-solves warm, so the
+  // samples in flight pay for one or two solves only. The vehicle hovers at
+  // the start until departure, where this plan begins.
+  if (!route_.found) return;
+  const int n = static_cast<int>(
+      std::lround((config_.arrival_time_s - config_.departure_time_s) / f_.Ts_s));
+  f_.p0_m = config_.start_m;
+  f_.v0_mps.setZero();
+  f_.a_prev_mps2.setZero();
+  seed_from_route(route_, n, f_.Ts_s, p_lin_);
+  p_lin_.resize(plan_p_.size());
+  GuidanceStep step;
+  if (!successions(n, false, 1, kPreflightSuccessions, step)) return;
+  preflight_ = true;
 }
 
 std::string_view MpcGuidance::method() const noexcept {
@@ -133,7 +156,9 @@ bool MpcGuidance::linearisation(int horizon, const GuidanceInput& in) {
   if (plan_n_ > 0) {
     // The plan being flown, from the next sample on (plan_index_ samples of
     // it have been flown since it was made), its end repeated.
-    for (int k = 0; k <= horizon; ++k) at(p_lin_, k) = at(plan_p_, std::min(plan_index_ + 1 + k, plan_n_));
+    // The pre-flight plan starts at this very sample: no shift.
+    const int offset = preflight_ ? 0 : plan_index_ + 1;
+    for (int k = 0; k <= horizon; ++k) at(p_lin_, k) = at(plan_p_, std::min(offset + k, plan_n_));
     at(p_lin_, 0) = in.p_local;
     return true;
   }
@@ -167,6 +192,14 @@ bool MpcGuidance::plan_with_obstacles(int horizon, bool warm, const GuidanceInpu
     obstacle_failure_ = "no_route";
     return false;
   }
+  // The first solve after the pre-flight plan re-solves the same sample.
+  const int shift = preflight_ ? 0 : 1;
+  preflight_ = false;
+  return successions(horizon, warm, shift, config_.max_successions, step);
+}
+
+bool MpcGuidance::successions(int horizon, bool warm, int warm_shift, int max_successions,
+                              GuidanceStep& step) {
   int rows = 0;
   for (int succession = 0;; ++succession) {
     rows_.build(p_lin_, horizon, f_);
@@ -174,11 +207,21 @@ bool MpcGuidance::plan_with_obstacles(int horizon, bool warm, const GuidanceInpu
     for (int k = 0; k <= horizon; ++k) rows += f_.rows_at(k);
     // A succession re-solves the same sample: warm from its own last
     // solution, unshifted.
-    const bool ok = succession == 0 ? solve_once(horizon, warm, step)
-                                    : solve_once(horizon, true, step, 0);
+    bool ok = succession == 0 ? solve_once(horizon, warm, step, warm_shift)
+                              : solve_once(horizon, true, step, 0);
+    if (!ok && step.infeasible && config_.obstacle_row_weight > 0.0) {
+      // Hard rows infeasible: most often the vehicle's tracking error has
+      // carried it inside the margin, where no plan can leave at once. The
+      // same rows as an exact L1 penalty give the plan that leaves soonest;
+      // the plan check below still refuses one that comes too close.
+      f_.position_row_weight = config_.obstacle_row_weight;
+      ok = solve_once(horizon, false, step);
+      f_.position_row_weight = 0.0;
+      step.soft_obstacle_rows = ok;
+    }
     if (!ok) return false;
     store_planned_positions(horizon);
-    if (succession >= config_.max_successions ||
+    if (succession >= max_successions ||
         deviation(trial_p_, p_lin_, horizon) <= config_.succession_tolerance_m)
       break;
     std::copy(trial_p_.begin(), trial_p_.begin() + horizon + 1, p_lin_.begin());
@@ -197,6 +240,7 @@ bool MpcGuidance::plan_with_obstacles(int horizon, bool warm, const GuidanceInpu
 void MpcGuidance::keep_plan() {
   solver_.accelerations(plan_a_);
   plan_index_ = 0;
+  preflight_ = false;
 }
 
 bool MpcGuidance::solve_tbvp(const GuidanceInput& in, GuidanceStep& step) {

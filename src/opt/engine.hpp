@@ -13,6 +13,7 @@
 //   termination.cpp       the convergence and stopping tests, the status
 //   riccati.cpp           factorisation and Newton solve (terminal fold)
 //   newton_step.cpp       barrier terms, bound-row steps, step lengths
+//   general_rows.cpp      general rows lg <= D x + E u <= ug (a third row group)
 //   active_set.cpp        the unconstrained check and its active-set phase
 //   crossover.cpp         the crossover (polish) near the end of the iteration
 //   interior_point.cpp    solve(): the interior-point loop
@@ -376,7 +377,6 @@ class MpcQpEngine {
   Stop newton_iteration(Tests& t, double& alpha);
   void refine_step(bool refine);
 
-  MpcQpDims dims_;
   MpcQpConfig options_;
   MpcQpSummary summary_;
   int nx_ = 0, nu_ = 0, nt_ = 0, n_ = 0;
@@ -522,6 +522,9 @@ class MpcQpEngine {
   std::vector<MatUU> hg_r_;                               // E' S E
   std::vector<MatUX> hg_s_;                               // E' S D
   bool hg_on_ = false;  // the Newton system carries those stage Hessians
+  // Last: MpcQpDims grew by ng_max, and kept first it would have moved every
+  // member above by 8 bytes (see the note on the member order).
+  MpcQpDims dims_;
 };
 
 // y += M x (or M' x) over the stage's nonzeros when it is sparse.

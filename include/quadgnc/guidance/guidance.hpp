@@ -63,6 +63,9 @@ struct GuidanceStep {
   /// Obstacle rows (separating half-spaces, all stages) of the problem
   /// whose plan is flown this sample; 0 without obstacles.
   int obstacle_rows = 0;
+  /// The plan flown was solved with the obstacle rows soft (the hard rows
+  /// were infeasible; guidance/mpc_guidance.hpp).
+  bool soft_obstacle_rows = false;
 };
 
 class Guidance {

@@ -106,6 +106,12 @@ struct MpcGuidanceConfig {
   int obstacles_per_segment = 4;  ///< K of guidance/obstacle_rows.hpp
   int max_successions = 2;        ///< extra solves per sample
   double succession_tolerance_m = 0.3;
+  /// The rows are hard. When a sample is infeasible with them (most often:
+  /// the tracking error has carried the vehicle inside the margin, where no
+  /// plan can leave at once), it is solved again with the rows as an exact
+  /// L1 penalty of this weight per metre (0: no such retry). The plan check
+  /// still refuses a plan closer than plan_clearance_min_m.
+  double obstacle_row_weight = 1e4;
   /// TBVP: where the route starts (the scenario's initial position).
   Eigen::Vector3d start_m = Eigen::Vector3d::Zero();
   /// The route search (its clearance_m is obstacle_clearance_m).
@@ -145,6 +151,12 @@ class MpcGuidance final : public Guidance {
   // p_lin_[0..horizon]: the previous plan shifted, or the route / the held
   // position when there is none. False: no route.
   bool linearisation(int horizon, const GuidanceInput& in);
+  // Solve, then re-linearise about the plan and solve again while it moved
+  // more than succession_tolerance_m (at most max_successions times); the
+  // plan is checked against every obstacle. warm_shift: of the first solve.
+  bool successions(int horizon, bool warm, int warm_shift, int max_successions,
+                   GuidanceStep& step);
+  void plan_before_departure();
   void store_planned_positions(int horizon);
   void fall_back(const GuidanceInput& in, GuidanceStep& step);
   void keep_plan();
@@ -170,7 +182,8 @@ class MpcGuidance final : public Guidance {
   ObstacleRows rows_;
   world::Route route_;
   std::vector<Eigen::Vector3d> p_lin_, plan_p_, trial_p_;
-  int plan_n_ = 0;  ///< stages of plan_p_ (0: no plan)
+  int plan_n_ = 0;         ///< stages of plan_p_ (0: no plan)
+  bool preflight_ = false;  ///< plan_p_ is the pre-flight plan (starts at departure)
   std::string_view obstacle_failure_;  ///< why the last plan() failed with obstacles
 };
 
