@@ -354,7 +354,7 @@ nlohmann::json campaign_summary_json(const flight::FlightConfig& nominal,
                       {"sensor_noise_scale", settings.sensor_noise_scale},
                       {"wall_clock_budgets", settings.wall_clock_budgets}};
   j["success_criterion"] = fmt::format(
-      "no error, verdict arrived, tracked or landed, not diverged, final position "
+      "no error, verdict arrived, tracked or landed, no collision, not diverged, final position "
       "error < {} m, min altitude >= {} m",
       settings.success_final_error_m, settings.success_min_altitude_m);
   j["successes"] = successes;

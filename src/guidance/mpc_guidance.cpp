@@ -1,6 +1,7 @@
 #include "quadgnc/guidance/mpc_guidance.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "quadgnc/error.hpp"
@@ -11,6 +12,10 @@ namespace {
 constexpr double kTimeEps = 1e-9;
 // Successions of the plan made before departure (not in flight).
 constexpr int kPreflightSuccessions = 10;
+// Extra clearance of the route's passages, widest first (find_route).
+constexpr std::array<double, 3> kRouteExtraClearance_m = {0.5, 0.25, 0.0};
+// Horizon growth attempts per sample with obstacles.
+constexpr int kObstacleGrowthAttempts = 2;
 
 // A plan is flown when the solver solved it to its tolerances, or stopped
 // at a limit with every residual within 1e3 times them (kSolvedInaccurate:
@@ -86,10 +91,23 @@ void MpcGuidance::setup_obstacles() {
   trial_p_.assign(n, Eigen::Vector3d::Zero());
   if (config_.mode == MpcGuidanceConfig::Mode::kTbvp) {
     // The global step, once, before the flight (it may take milliseconds).
-    world::RouteConfig rc = config_.route;
-    rc.clearance_m = c;
-    route_ = world::plan_route(config_.obstacles, config_.start_m, config_.target_m, rc);
+    route_ = find_route(config_.start_m);
   }
+}
+
+world::Route MpcGuidance::find_route(const Eigen::Vector3d& from_m) const {
+  // The widest passages first: a route that threads a gap of exactly twice
+  // the clearance leaves the plan a strip of zero width between the two
+  // half-spaces, which the rate-bounded dynamics cannot follow. Wider
+  // clearances are tried first, the exact one last.
+  world::RouteConfig rc = config_.route;
+  world::Route best;
+  for (const double extra : kRouteExtraClearance_m) {
+    rc.clearance_m = config_.obstacle_clearance_m + extra;
+    best = world::plan_route(config_.obstacles, from_m, config_.target_m, rc);
+    if (best.found) break;
+  }
+  return best;
 }
 
 void MpcGuidance::plan_before_departure() {
@@ -169,11 +187,8 @@ bool MpcGuidance::linearisation(int horizon, const GuidanceInput& in) {
   // TBVP: along the route, from where the vehicle is (it hovered at the
   // route's start until departure; after a fallback it is elsewhere and the
   // route is searched again).
-  if (route_.found && (route_.points_m.front() - in.p_local).norm() > config_.obstacle_clearance_m) {
-    world::RouteConfig rc = config_.route;
-    rc.clearance_m = config_.obstacle_clearance_m;
-    route_ = world::plan_route(config_.obstacles, in.p_local, config_.target_m, rc);
-  }
+  if (route_.found && (route_.points_m.front() - in.p_local).norm() > config_.obstacle_clearance_m)
+    route_ = find_route(in.p_local);
   if (!route_.found) return false;
   route_.points_m.front() = in.p_local;
   seed_from_route(route_, horizon, f_.Ts_s, p_lin_);
@@ -227,7 +242,11 @@ bool MpcGuidance::successions(int horizon, bool warm, int warm_shift, int max_su
     std::copy(trial_p_.begin(), trial_p_.begin() + horizon + 1, p_lin_.begin());
   }
   // Every obstacle, not only those in the rows: the plan's samples and chords.
-  if (plan_clearance(config_.obstacles, trial_p_, horizon) < config_.plan_clearance_min_m) {
+  // Checked over the stages the vehicle flies before the plan is renewed
+  // several times (a stale plan, the fallback, would be flown open loop
+  // there); a far tail that comes too close is the later samples' to mend.
+  const int checked = std::min(horizon, config_.plan_check_stages);
+  if (plan_clearance(config_.obstacles, trial_p_, checked) < config_.plan_clearance_min_m) {
     obstacle_failure_ = "plan_in_obstacle";
     return false;
   }
@@ -251,8 +270,14 @@ bool MpcGuidance::solve_tbvp(const GuidanceInput& in, GuidanceStep& step) {
     return true;
   }
   if (!step.infeasible) return false;  // solver trouble, not infeasibility: fall back
+  // A plan refused by the obstacle check, or no route: a longer horizon
+  // would not change that.
+  if (!obstacle_failure_.empty()) return false;
   // Fig. 6.6: grow the horizon until feasible or the documented limit.
-  for (int grown = n + config_.horizon_growth; grown <= config_.max_horizon;
+  // With obstacles each attempt is a few solves of a longer problem: a
+  // couple of attempts, not the horizon's whole range.
+  int attempts = obstacles_on_ ? kObstacleGrowthAttempts : config_.max_horizon;
+  for (int grown = n + config_.horizon_growth; grown <= config_.max_horizon && attempts-- > 0;
        grown += config_.horizon_growth) {
     if (config_.update_budget_us > 0.0 && step.solve_time_us > config_.update_budget_us) break;
     if (plan(grown, false, in, step)) {

@@ -41,7 +41,8 @@
 // are rebuilt about it and the sample solved again (at most max_successions
 // more solves). A plan is flown only if its samples and the chords between
 // them keep plan_clearance_min_m from every obstacle (all of them, not only
-// those in its rows); else the fallback flies, with the reason
+// those in its rows) over its first plan_check_stages; else the fallback
+// flies, with the reason
 // "plan_in_obstacle". No route at all (a window smaller than the vehicle):
 // the vehicle hovers where it is, reason "no_route".
 //
@@ -103,7 +104,9 @@ struct MpcGuidanceConfig {
   /// A plan whose samples or chords come closer than this is not flown
   /// (vehicle radius plus half the margin; <= obstacle_clearance_m).
   double plan_clearance_min_m = 0.477;
-  int obstacles_per_segment = 4;  ///< K of guidance/obstacle_rows.hpp
+  /// The check covers the plan's first this many stages (2 s at 0.1 s).
+  int plan_check_stages = 20;
+  int obstacles_per_segment = 6;  ///< K of guidance/obstacle_rows.hpp
   int max_successions = 2;        ///< extra solves per sample
   double succession_tolerance_m = 0.3;
   /// The rows are hard. When a sample is infeasible with them (most often:
@@ -157,6 +160,7 @@ class MpcGuidance final : public Guidance {
   bool successions(int horizon, bool warm, int warm_shift, int max_successions,
                    GuidanceStep& step);
   void plan_before_departure();
+  [[nodiscard]] world::Route find_route(const Eigen::Vector3d& from_m) const;
   void store_planned_positions(int horizon);
   void fall_back(const GuidanceInput& in, GuidanceStep& step);
   void keep_plan();
