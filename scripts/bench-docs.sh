@@ -78,4 +78,61 @@ lines += [
 ]
 open(sys.argv[2], "w").write("\n".join(lines) + "\n")
 PY
+
+# The obstacle scenes (docs/obstacles.md): each flown with its MPC guidance
+# (quadgnc run) and with the obstacle-blind polynomial (quadgnc compare), then
+# the forest campaign (quadgnc montecarlo).
+scenes=(obstacle-pillar obstacle-forest obstacle-wall-gap geofence-corridor obstacle-figure8)
+work="$(mktemp -d)"
+trap 'rm -f "$json"; rm -rf "$work"' EXIT
+for s in "${scenes[@]}"; do
+  "$bin" run "$root/scenarios/$s.toml" --out "$work/$s" >/dev/null
+  "$bin" compare "$root/scenarios/$s.toml" --json >"$work/$s.compare.json"
+done
+"$bin" montecarlo "$root/scenarios/montecarlo-forest.toml" --runs 200 --out "$work/forest" --quiet
+/usr/bin/python3 - "$work" "$out" "${scenes[@]}" <<'PY'
+import json, sys
+work, out, scenes = sys.argv[1], sys.argv[2], sys.argv[3:]
+def fmt(v, spec):
+    return "-" if v is None else format(v, spec)
+lines = [
+    "",
+    "## Obstacle scenes",
+    "",
+    "Each scene of [obstacles.md](obstacles.md) flown closed loop (`quadgnc run`, the",
+    "scene's own guidance) and with the polynomial (`quadgnc compare`, obstacle-blind).",
+    "Clearance is surface to surface at the physics rate (negative: contact); guidance",
+    "time is the wall time of each sample's update (every succession included).",
+    "",
+    "| scene | guidance | verdict | final error m | min clearance m | collisions "
+    "| flight time s | path m | rows max | guidance median us | guidance p99 us |",
+    "|---|---|---|---|---|---|---|---|---|---|---|",
+]
+for s in scenes:
+    d = json.load(open(f"{work}/{s}/summary.json"))
+    g = d.get("guidance_time_us") or {}
+    lines.append(
+        f"| {s} | {d['method']} | {d['verdict']} | {d['final_position_error_m']:.3f} "
+        f"| {fmt(d['min_clearance_m'], '.3f')} | {d['collisions']} "
+        f"| {fmt(d.get('time_to_target_s'), '.1f')} | {d['path_length_m']:.1f} "
+        f"| {d['obstacle_rows_max']} | {fmt(g.get('median'), '.0f')} | {fmt(g.get('p99'), '.0f')} |")
+    for m in json.load(open(f"{work}/{s}.compare.json"))["methods"]:
+        if m["method"] != "polynomial":
+            continue
+        lines.append(
+            f"| {s} | polynomial | {m['verdict']} | {m['final_position_error_m']:.3f} "
+            f"| {fmt(m['min_clearance_m'], '.3f')} | {m['collisions']} "
+            f"| {fmt(m.get('time_to_target_s'), '.1f')} | {m['path_length_m']:.1f} | 0 | - | - |")
+c = json.load(open(f"{work}/forest/summary.json"))
+lines += [
+    "",
+    "Forest campaign (`quadgnc montecarlo scenarios/montecarlo-forest.toml --runs 200`:",
+    "a new seeded forest per run, the default dispersions): "
+    f"{c['successes']} of {c['runs']} runs succeed ({100 * c['success_rate']:.1f} %; "
+    f"{c['success_criterion']}); verdicts "
+    + ", ".join(f"{k} {v}" for k, v in c["verdicts"].items() if v) + "; "
+    f"{c['runs_with_fallback']} runs used a fallback at some sample.",
+]
+open(out, "a").write("\n".join(lines) + "\n")
+PY
 echo "bench-docs: wrote $out"

@@ -8,6 +8,11 @@
 #include "quadgnc/error.hpp"
 #include "quadgnc/guidance/obstacle_rows.hpp"
 
+namespace {
+// tracking-forest-N50: the part of the route its 5 s horizon plans over.
+constexpr double kForestLookahead_m = 4.0;
+}  // namespace
+
 namespace quadgnc::guidance {
 
 std::vector<std::string> StandardProblem::Names() {
@@ -37,7 +42,7 @@ StandardProblem::StandardProblem(const std::string& name) : name_(name) {
     initial_.p_target_m = {10.0, 10.0, 10.0};
     world::ObstacleMap map;
     map.obstacles.push_back(world::make_cylinder({5.0, 5.0}, 1.0, 0.0, world::kInf, "pillar"));
-    add_obstacle_rows(map, initial_.p_target_m);
+    add_obstacle_rows(map, initial_.p_target_m, world::kInf);
   } else if (name == "tracking-forest-N50") {
     kind_ = Kind::kLine;
     initial_ = make_formulation(MpcPreset::kThesisTracking, 50);
@@ -50,7 +55,7 @@ StandardProblem::StandardProblem(const std::string& name) : name_(name) {
     const Eigen::Vector3d goal(24.0, 0.0, 2.0);
     world::ObstacleMap map;
     map.obstacles = world::generate_forest(forest, initial_.p0_m, goal);
-    add_obstacle_rows(map, goal);
+    add_obstacle_rows(map, goal, kForestLookahead_m);
   } else {
     throw InputError("problem", "unknown standard problem \"" + name + "\"");
   }
@@ -58,7 +63,7 @@ StandardProblem::StandardProblem(const std::string& name) : name_(name) {
 }
 
 void StandardProblem::add_obstacle_rows(const world::ObstacleMap& map,
-                                        const Eigen::Vector3d& goal_m) {
+                                        const Eigen::Vector3d& goal_m, double lookahead_m) {
   constexpr double kClearance = 0.377 + 0.2;  // Borea radius + default margin
   world::RouteConfig rc;
   rc.clearance_m = kClearance;
@@ -68,8 +73,26 @@ void StandardProblem::add_obstacle_rows(const world::ObstacleMap& map,
   const int N = initial_.horizon;
   rows.setup(map, {.clearance_m = kClearance}, N);
   rows.size(initial_, N);
+  // The route's first lookahead_m only (a tracking horizon covers part of
+  // it): cut there, then sampled like the guidance's first linearisation.
+  world::Route part = route;
+  if (lookahead_m < route.length_m) {
+    part.points_m.assign(1, route.points_m.front());
+    double s = 0.0;
+    for (std::size_t i = 1; i < route.points_m.size(); ++i) {
+      const Eigen::Vector3d d = route.points_m[i] - route.points_m[i - 1];
+      const double l = d.norm();
+      if (s + l >= lookahead_m) {
+        part.points_m.push_back(route.points_m[i - 1] + d * ((lookahead_m - s) / l));
+        break;
+      }
+      part.points_m.push_back(route.points_m[i]);
+      s += l;
+    }
+    part.length_m = lookahead_m;
+  }
   std::vector<Eigen::Vector3d> p_lin;
-  seed_from_route(route, N, initial_.Ts_s, p_lin);
+  seed_from_route(part, N, initial_.Ts_s, p_lin);
   rows.build(p_lin, N, initial_);
 }
 

@@ -49,9 +49,9 @@ TEST(ObstacleScene, FigureEightKeepsClearanceAroundThePillar) {
   // The reference crosses the pillar: the tracking error is what the swerve
   // costs, reported, and bounded by the swerve's size (pillar radius plus
   // the clearance, about 1 m, and the start 1.5 m off the reference).
-  ASSERT_TRUE(std::isfinite(s.rms_tracking_error_m));
-  EXPECT_GT(s.rms_tracking_error_m, 0.05);
-  EXPECT_LT(s.rms_tracking_error_m, 1.5);
+  ASSERT_TRUE(std::isfinite(s.rms_reference_error_m));
+  EXPECT_GT(s.rms_reference_error_m, 0.05);
+  EXPECT_LT(s.rms_reference_error_m, 1.5);
 }
 
 TEST(ObstacleScene, ThePolynomialFliesIntoThePillar) {

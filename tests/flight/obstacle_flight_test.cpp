@@ -146,28 +146,32 @@ TEST(ObstacleFlight, ClearanceFarFromObstaclesIsTheAnalyticDistance) {
 }
 
 TEST(ObstacleFlight, GeofenceBreachIsMeasuredAndFailsTheFlight) {
-  // Hovering 0.2 m inside the fence's north edge x = 1: the body (radius
-  // ~0.38 m) pokes out by body - 0.2.
-  FlightConfig c = testing::hold_hover("hover-fence", Eigen::Vector3d(0.8, 0.0, 2.0), 3.0);
-  c.obstacles.geofence.polygon_m = {Eigen::Vector2d(-1.0, -1.0), Eigen::Vector2d(1.0, -1.0),
-                                    Eigen::Vector2d(1.0, 1.0), Eigen::Vector2d(-1.0, 1.0)};
+  // The obstacle-blind polynomial from (0, 0, 2) to (10, 10, 2) inside an
+  // L-shaped corridor 3 m wide (y <= 1.5 for x <= 8.5): its straight line
+  // leaves the fence, farthest at (5, 5), 3.5 m beyond both inner edges, and
+  // the body's surface a radius more. Start and target are inside, clear.
+  FlightConfig c = straight_line();
+  c.target.position_m = Eigen::Vector3d(10.0, 10.0, 2.0);
+  c.obstacles.geofence.polygon_m = {{-1.5, -1.5}, {11.5, -1.5}, {11.5, 11.5},
+                                    {8.5, 11.5},  {8.5, 1.5},   {-1.5, 1.5}};
   const double body = c.vehicle.collision_radius_m();
   const FlightResult r = fly(c);
   const FlightSummary& s = r.summary;
-  EXPECT_NEAR(s.geofence_violation_m, body - 0.2, 5e-3);
-  EXPECT_NEAR(s.min_clearance_m, 0.2 - body, 5e-3);
-  EXPECT_EQ(s.collisions, 1);  // in contact from the start
-  EXPECT_DOUBLE_EQ(s.collision_time_s, 0.0);
+  EXPECT_NEAR(s.geofence_violation_m, 3.5 + body, 0.05);
+  EXPECT_NEAR(s.min_clearance_m, -(3.5 + body), 0.05);
+  EXPECT_EQ(s.collisions, 1);
+  EXPECT_GT(s.collision_time_s, c.target.departure_time_s);
   EXPECT_TRUE(s.geofence_breached.happened());
   EXPECT_FALSE(s.collided.happened());
   EXPECT_EQ(s.verdict, Verdict::kCollided);
   EXPECT_NE(s.verdict_reason.find("geofence"), std::string::npos) << s.verdict_reason;
-  EXPECT_EQ(sample_with(r, kEventGeofence), 0);
+  EXPECT_GT(sample_with(r, kEventGeofence), 0);
 
-  // Well inside: nothing.
-  FlightConfig inside = c;
-  inside.initial.position_m = inside.target.position_m = Eigen::Vector3d(0.0, 0.0, 2.0);
-  const FlightResult ok = fly(inside);
+  // Hovering in a 2 m square fence: nothing.
+  c = testing::hold_hover("hover-fence", Eigen::Vector3d(0.0, 0.0, 2.0), 3.0);
+  c.obstacles.geofence.polygon_m = {Eigen::Vector2d(-1.0, -1.0), Eigen::Vector2d(1.0, -1.0),
+                                    Eigen::Vector2d(1.0, 1.0), Eigen::Vector2d(-1.0, 1.0)};
+  const FlightResult ok = fly(c);
   EXPECT_EQ(ok.summary.geofence_violation_m, 0.0);
   EXPECT_NEAR(ok.summary.min_clearance_m, 1.0 - body, 5e-3);
   EXPECT_EQ(ok.summary.verdict, Verdict::kArrived) << ok.summary.verdict_reason;

@@ -258,6 +258,16 @@ TEST_P(StandardRun, ObjectiveWithinOneMillionthOfTheOptimumAlongTheRun) {
   tight.tol_gap = tight.tol_gap_abs = 1e-16;
   tight.tol_dual = tight.tol_primal = 1e-12;
   tight.max_iterations = 200;
+  if (f.max_position_rows > 0) {
+    // With general rows the barrier terms enter as rank-one blocks D' S D:
+    // at the 1e-12 tolerances S reaches 1e12 and the stationarity cannot be
+    // resolved below ~1e-9 (numerical failure). The reference then keeps the
+    // default stationarity test and a gap test 1e-12 relative (J within
+    // ~1e-11 relative), still 1e5 below the tested error.
+    tight.tol_gap = tight.tol_gap_objective = 1e-12;
+    tight.tol_dual = 1e-8;
+    tight.tol_primal = 1e-10;
+  }
   MpcGuidanceSolver ref, cold, warm;
   ref.setup(f, tight);
   cold.setup(f);
@@ -265,8 +275,15 @@ TEST_P(StandardRun, ObjectiveWithinOneMillionthOfTheOptimumAlongTheRun) {
   const int steps = sp.run_length();
   int checked = 0;
   std::vector<Vector3d> plan;
+  // With general rows a solve may stop on the rounding floor of its
+  // stationarity (solved_inaccurate, residuals within 1e3 of the tolerances;
+  // docs/solver.md, "General rows"): usable, and its J is tested below.
+  const bool rows = f.max_position_rows > 0;
+  auto accepted = [rows](const quadgnc::opt::MpcQpSummary& s) {
+    return rows ? s.IsSolutionUsable() : s.status == SolveStatus::kSolved;
+  };
   for (int i = 0; i < steps; ++i) {
-    ASSERT_EQ(warm.solve(f, i > 0).status, SolveStatus::kSolved) << "step " << i;
+    ASSERT_TRUE(accepted(warm.solve(f, i > 0))) << "step " << i << ": " << warm.summary().BriefReport();
     // The last horizons of a shrinking TBVP (N < 3: more terminal rows than
     // inputs per axis) are feasible only to the arrival accuracy of the plan
     // that led there (tbvp-tilt-N150: its first plan, from the unconstrained
@@ -281,7 +298,7 @@ TEST_P(StandardRun, ObjectiveWithinOneMillionthOfTheOptimumAlongTheRun) {
     if (!overdetermined) {
       ASSERT_TRUE(ref.solve(f).IsSolutionUsable())
           << "step " << i << ": " << ref.summary().BriefReport();
-      ASSERT_EQ(cold.solve(f).status, SolveStatus::kSolved)
+      ASSERT_TRUE(accepted(cold.solve(f)))
           << "step " << i << ": " << cold.summary().BriefReport();
       const double J = ref.objective();
       const double bound = 1e-6 * std::abs(J) + 1e-11;

@@ -18,7 +18,7 @@
 //                             scenarios/obstacle-forest.toml: general rows
 // The obstacle problems carry the rows of one linearisation (the route of
 // world::plan_route, clearance 0.577 m: the Borea's radius plus the default
-// margin), frozen: the receding-horizon run shifts them by one stage per
+// margin; tracking-forest-N50 its first 4 m), frozen: the receding-horizon run shifts them by one stage per
 // sample with the horizon (the last stage's rows repeated), as the in-loop
 // guidance would shift its linearisation.
 // All: Ts = 0.1 s, the thesis bounds, a_{-1} = 0, at rest. References are
@@ -68,7 +68,8 @@ class StandardProblem {
  private:
   enum class Kind { kTbvp, kStep, kFigure8, kLine };
   // The rows of one linearisation about the route from p0 to `goal`.
-  void add_obstacle_rows(const world::ObstacleMap& map, const Eigen::Vector3d& goal_m);
+  void add_obstacle_rows(const world::ObstacleMap& map, const Eigen::Vector3d& goal_m,
+                         double lookahead_m);
   std::string name_;
   Kind kind_ = Kind::kTbvp;
   MpcFormulation initial_;
