@@ -217,20 +217,25 @@ std::optional<Eigen::Vector2d> TableReader::vec2(std::string_view key) {
   return Eigen::Vector2d((*v)[0], (*v)[1]);
 }
 
-std::optional<std::vector<Eigen::Vector2d>> TableReader::vec2_list(std::string_view key) {
+template <int N>
+std::optional<std::vector<Eigen::Matrix<double, N, 1>>> TableReader::fixed_vec_list(
+    std::string_view key, const char* shape) {
   const toml::node* node = lookup(key);
   if (node == nullptr) return std::nullopt;
   const auto* arr = node->as_array();
-  if (arr == nullptr)
-    fail(key, "must be an array of 2-vectors [[x, y], ...], got " + type_name(*node));
-  std::vector<Eigen::Vector2d> out;
+  if (arr == nullptr) {
+    fail(key, std::string("must be an array of ") + std::to_string(N) + "-vectors [" + shape +
+                  ", ...], got " + type_name(*node));
+  }
+  std::vector<Eigen::Matrix<double, N, 1>> out;
   for (std::size_t i = 0; i < arr->size(); ++i) {
     const auto* row = arr->get(i)->as_array();
-    if (row == nullptr || row->size() != 2) {
-      fail(key, "element " + std::to_string(i) + " must be a 2-vector [x, y]");
+    if (row == nullptr || row->size() != N) {
+      fail(key, "element " + std::to_string(i) + " must be a " + std::to_string(N) + "-vector " +
+                    shape);
     }
-    Eigen::Vector2d v;
-    for (int j = 0; j < 2; ++j) {
+    Eigen::Matrix<double, N, 1> v;
+    for (int j = 0; j < N; ++j) {
       const auto d = as_double(*row->get(static_cast<std::size_t>(j)));
       if (!d || !std::isfinite(*d)) {
         fail(key, "element " + std::to_string(i) + " must hold finite numbers");
@@ -242,28 +247,12 @@ std::optional<std::vector<Eigen::Vector2d>> TableReader::vec2_list(std::string_v
   return out;
 }
 
+std::optional<std::vector<Eigen::Vector2d>> TableReader::vec2_list(std::string_view key) {
+  return fixed_vec_list<2>(key, "[x, y]");
+}
+
 std::optional<std::vector<Eigen::Vector3d>> TableReader::vec3_list(std::string_view key) {
-  const toml::node* node = lookup(key);
-  if (node == nullptr) return std::nullopt;
-  const auto* arr = node->as_array();
-  if (arr == nullptr) fail(key, "must be an array of 3-vectors, got " + type_name(*node));
-  std::vector<Eigen::Vector3d> out;
-  for (std::size_t i = 0; i < arr->size(); ++i) {
-    const auto* row = arr->get(i)->as_array();
-    if (row == nullptr || row->size() != 3) {
-      fail(key, "element " + std::to_string(i) + " must be a 3-vector [x, y, z]");
-    }
-    Eigen::Vector3d v;
-    for (int j = 0; j < 3; ++j) {
-      const auto d = as_double(*row->get(static_cast<std::size_t>(j)));
-      if (!d || !std::isfinite(*d)) {
-        fail(key, "element " + std::to_string(i) + " must hold finite numbers");
-      }
-      v[j] = *d;
-    }
-    out.push_back(v);
-  }
-  return out;
+  return fixed_vec_list<3>(key, "[x, y, z]");
 }
 
 std::optional<std::vector<std::vector<std::string>>> TableReader::string_lists(

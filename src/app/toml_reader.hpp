@@ -100,6 +100,10 @@ class TableReader {
 
   /// Error about `key` of this table, with its source position.
   [[noreturn]] void fail(std::string_view key, const std::string& reason) const;
+  // vec2_list, vec3_list: an array of N-vectors written as `shape`.
+  template <int N>
+  std::optional<std::vector<Eigen::Matrix<double, N, 1>>> fixed_vec_list(std::string_view key,
+                                                                        const char* shape);
 
  private:
   const toml::node* lookup(std::string_view key);

@@ -242,12 +242,9 @@ void MpcGuidanceSolver::setup(const MpcFormulation& f, const opt::MpcQpConfig& o
       s.setup({.horizon = f.horizon, .nx = 3, .nu = 1, .n_terminal = f.terminal ? 3 : 0}, options);
   } else {
     const int ng = f.max_position_rows;
-    impl_->coupled.setup({.horizon = f.horizon,
-                          .nx = 9,
-                          .nu = 3,
-                          .n_terminal = f.terminal ? 9 : 0,
-                          .ng_max = ng},
-                         options);
+    impl_->coupled.setup(
+        {.horizon = f.horizon, .nx = 9, .nu = 3, .n_terminal = f.terminal ? 9 : 0, .ng_max = ng},
+        options);
     impl_->row_D.setZero(ng, 9);
     impl_->row_lo.setZero(ng);
     impl_->row_hi.setConstant(ng, MpcFormulation::kInf);

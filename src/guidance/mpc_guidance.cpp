@@ -118,8 +118,8 @@ void MpcGuidance::plan_before_departure() {
   // samples in flight pay for one or two solves only. The vehicle hovers at
   // the start until departure, where this plan begins.
   if (!route_.found) return;
-  const int n = static_cast<int>(
-      std::lround((config_.arrival_time_s - config_.departure_time_s) / f_.Ts_s));
+  const int n =
+      static_cast<int>(std::lround((config_.arrival_time_s - config_.departure_time_s) / f_.Ts_s));
   f_.p0_m = config_.start_m;
   f_.v0_mps.setZero();
   f_.a_prev_mps2.setZero();

@@ -23,7 +23,8 @@ void VehicleConfig::validate() const {
   require_positive(propeller_diameter_m, "propeller_diameter_m");
   require_positive(height_m, "height_m");
   if (!(radius_m >= 0.0) || !std::isfinite(radius_m)) {
-    throw InputError("vehicle.radius_m", "must be finite and >= 0 (0: arm length plus half a propeller)");
+    throw InputError("vehicle.radius_m",
+                     "must be finite and >= 0 (0: arm length plus half a propeller)");
   }
   require_positive(thrust_coefficient_N_s2, "thrust_coefficient_N_s2");
   require_positive(yaw_torque_coefficient_m, "yaw_torque_coefficient_m");

@@ -26,8 +26,8 @@ void MpcQpEngine<NX, NU>::try_crossover(double alpha, Tests& t) {
   // (earlier tries misjudge rows whose multipliers still decay), and not
   // when the step has already met the gap test (the next test ends the
   // solve anyway). Never twice on the same active set.
-  if (!options_.polish || alpha < kCrossoverMinStep || summary_.polish_tries >= kCrossoverMaxTries ||
-      bg_.m > 0)
+  if (!options_.polish || alpha < kCrossoverMinStep ||
+      summary_.polish_tries >= kCrossoverMaxTries || bg_.m > 0)
     return;
   const double gap_next = complementarity_sum();
   if (gap_next <= gap_bound(t) || gap_next > kCrossoverGapWindow * gap_bound(t)) return;

@@ -512,15 +512,15 @@ class MpcQpEngine {
   Loop loop_;
 
   // General rows (general_rows.cpp), after the members above (see there).
-  int ngm_ = 0;                                           // rows per stage at most
-  std::vector<int> ng_;                                   // rows per stage k = 0..N
+  int ngm_ = 0;                                                // rows per stage at most
+  std::vector<int> ng_;                                        // rows per stage k = 0..N
   std::vector<Eigen::Matrix<double, Eigen::Dynamic, NX>> Dg_;  // ngm_ x nx per stage
   std::vector<Eigen::Matrix<double, Eigen::Dynamic, NU>> Eg_;  // ngm_ x nu per stage
-  Boxes bg_;                                              // over the flat row values
-  Eigen::VectorXd gv_, dgv_;                              // row values and their steps
-  std::vector<MatXX> hg_q_;                               // D' S D per stage
-  std::vector<MatUU> hg_r_;                               // E' S E
-  std::vector<MatUX> hg_s_;                               // E' S D
+  Boxes bg_;                                                   // over the flat row values
+  Eigen::VectorXd gv_, dgv_;                                   // row values and their steps
+  std::vector<MatXX> hg_q_;                                    // D' S D per stage
+  std::vector<MatUU> hg_r_;                                    // E' S E
+  std::vector<MatUX> hg_s_;                                    // E' S D
   bool hg_on_ = false;  // the Newton system carries those stage Hessians
   // Last: MpcQpDims grew by ng_max, and kept first it would have moved every
   // member above by 8 bytes (see the note on the member order).

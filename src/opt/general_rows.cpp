@@ -32,7 +32,8 @@ void MpcQpEngine<NX, NU>::set_general_rows(int k, const Eigen::Ref<const Eigen::
   const bool has_e = E.size() > 0;
   if (has_e && (E.rows() != m || E.cols() != nu_))
     throw InputError(field(), "E must be rows x nu (or empty)");
-  if (lg.size() != m || ug.size() != m) throw InputError(field(), "lg, ug must have one entry per row");
+  if (lg.size() != m || ug.size() != m)
+    throw InputError(field(), "lg, ug must have one entry per row");
   if (weight != nullptr && weight->size() != m)
     throw InputError(field(), "weight must have one entry per row");
   if (!all_finite(D) || (has_e && !all_finite(E))) throw InputError(field(), "D, E must be finite");
@@ -150,17 +151,17 @@ double MpcQpEngine<NX, NU>::general_soft_penalty() const {
 }
 
 // The members defined here, for the sizes the library ships.
-#define QUADGNC_OPT_INSTANTIATE(NX, NU)                                                          \
-  template void MpcQpEngine<NX, NU>::set_general_rows(                                           \
-      int k, const Eigen::Ref<const Eigen::MatrixXd>& D,                                         \
-      const Eigen::Ref<const Eigen::MatrixXd>& E, const Eigen::Ref<const Eigen::VectorXd>& lg,   \
+#define QUADGNC_OPT_INSTANTIATE(NX, NU)                                                         \
+  template void MpcQpEngine<NX, NU>::set_general_rows(                                          \
+      int k, const Eigen::Ref<const Eigen::MatrixXd>& D,                                        \
+      const Eigen::Ref<const Eigen::MatrixXd>& E, const Eigen::Ref<const Eigen::VectorXd>& lg,  \
       const Eigen::Ref<const Eigen::VectorXd>& ug, const Eigen::Ref<const Eigen::VectorXd>* w); \
-  template int MpcQpEngine<NX, NU>::general_rows(int k) const;                                   \
-  template Eigen::VectorXd MpcQpEngine<NX, NU>::general_multiplier(int k, bool lower) const;     \
-  template void MpcQpEngine<NX, NU>::general_values(                                             \
-      const Eigen::VectorXd& x, const Eigen::VectorXd& u, Eigen::VectorXd& v) const;             \
-  template void MpcQpEngine<NX, NU>::general_newton_terms();                                     \
-  template bool MpcQpEngine<NX, NU>::general_within(double tol);                                 \
+  template int MpcQpEngine<NX, NU>::general_rows(int k) const;                                  \
+  template Eigen::VectorXd MpcQpEngine<NX, NU>::general_multiplier(int k, bool lower) const;    \
+  template void MpcQpEngine<NX, NU>::general_values(                                            \
+      const Eigen::VectorXd& x, const Eigen::VectorXd& u, Eigen::VectorXd& v) const;            \
+  template void MpcQpEngine<NX, NU>::general_newton_terms();                                    \
+  template bool MpcQpEngine<NX, NU>::general_within(double tol);                                \
   template double MpcQpEngine<NX, NU>::general_soft_penalty() const;
 QUADGNC_OPT_FOR_EACH_SIZE(QUADGNC_OPT_INSTANTIATE)
 #undef QUADGNC_OPT_INSTANTIATE

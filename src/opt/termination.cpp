@@ -128,7 +128,8 @@ SolveStatus MpcQpEngine<NX, NU>::status_of(Stop s, Tests& t) const {
       const int it = summary_.iterations;
       const double rp = summary_.primal_residual;
       if (it >= kBlockedLookBack && rp > kBlockedResidual * options_.tol_primal &&
-          loop_.rp_hist[(it - kBlockedLookBack) % kResidualHistory] <= rp * (1.0 + kBlockedProgress))
+          loop_.rp_hist[(it - kBlockedLookBack) % kResidualHistory] <=
+              rp * (1.0 + kBlockedProgress))
         return SolveStatus::kPrimalInfeasible;
       break;
     }

@@ -283,7 +283,8 @@ TEST_P(StandardRun, ObjectiveWithinOneMillionthOfTheOptimumAlongTheRun) {
     return rows ? s.IsSolutionUsable() : s.status == SolveStatus::kSolved;
   };
   for (int i = 0; i < steps; ++i) {
-    ASSERT_TRUE(accepted(warm.solve(f, i > 0))) << "step " << i << ": " << warm.summary().BriefReport();
+    ASSERT_TRUE(accepted(warm.solve(f, i > 0)))
+        << "step " << i << ": " << warm.summary().BriefReport();
     // The last horizons of a shrinking TBVP (N < 3: more terminal rows than
     // inputs per axis) are feasible only to the arrival accuracy of the plan
     // that led there (tbvp-tilt-N150: its first plan, from the unconstrained
@@ -298,8 +299,7 @@ TEST_P(StandardRun, ObjectiveWithinOneMillionthOfTheOptimumAlongTheRun) {
     if (!overdetermined) {
       ASSERT_TRUE(ref.solve(f).IsSolutionUsable())
           << "step " << i << ": " << ref.summary().BriefReport();
-      ASSERT_TRUE(accepted(cold.solve(f)))
-          << "step " << i << ": " << cold.summary().BriefReport();
+      ASSERT_TRUE(accepted(cold.solve(f))) << "step " << i << ": " << cold.summary().BriefReport();
       const double J = ref.objective();
       const double bound = 1e-6 * std::abs(J) + 1e-11;
       EXPECT_LE(std::abs(cold.objective() - J), bound) << "cold, step " << i;

@@ -45,11 +45,11 @@ TEST_P(GeneralRowsRandom, MatchesDenseReferenceAndMeetsKkt) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Sizes, GeneralRowsRandom,
-    ::testing::Values(Case{{6, 2, 1, 0}, 2, 0.0}, Case{{10, 3, 2, 2}, 3, 0.0},
-                      Case{{12, 4, 2, 0}, 4, 0.0}, Case{{8, 3, 1, 3}, 2, 0.0},
-                      Case{{10, 3, 2, 0}, 3, 0.5}, Case{{9, 4, 2, 2}, 4, 0.3}));
+INSTANTIATE_TEST_SUITE_P(Sizes, GeneralRowsRandom,
+                         ::testing::Values(Case{{6, 2, 1, 0}, 2, 0.0}, Case{{10, 3, 2, 2}, 3, 0.0},
+                                           Case{{12, 4, 2, 0}, 4, 0.0}, Case{{8, 3, 1, 3}, 2, 0.0},
+                                           Case{{10, 3, 2, 0}, 3, 0.5},
+                                           Case{{9, 4, 2, 2}, 4, 0.3}));
 
 // Rows that some stages cannot meet (lg above what the row reaches, and
 // soft): the exact penalty leaves them violated at the reference's optimum.
@@ -133,8 +133,7 @@ TEST(GeneralRows, RowCountsChangeBetweenSolves) {
     MpcQpSolverX fresh;
     load(*p, fresh);
     ASSERT_EQ(fresh.solve().status, SolveStatus::kSolved);
-    EXPECT_NEAR(sum.objective, fresh.summary().objective,
-                1e-7 * (1.0 + std::abs(sum.objective)));
+    EXPECT_NEAR(sum.objective, fresh.summary().objective, 1e-7 * (1.0 + std::abs(sum.objective)));
     EXPECT_EQ(s.general_rows(4), p->rows_at(4));
   }
 }
@@ -230,8 +229,9 @@ TEST(GeneralRows, BadInputNamesTheStage) {
     }
     return std::string("no error");
   };
-  EXPECT_NE(message([&] { s.set_general_rows(2, D3, MatrixXd(), VectorXd::Zero(3), VectorXd::Ones(3)); })
-                .find("general_rows[2]"),
+  EXPECT_NE(message([&] {
+              s.set_general_rows(2, D3, MatrixXd(), VectorXd::Zero(3), VectorXd::Ones(3));
+            }).find("general_rows[2]"),
             std::string::npos);
   EXPECT_NE(message([&] { s.set_general_rows(1, D2, MatrixXd(), hi, lo); }).find("lg > ug"),
             std::string::npos);
@@ -239,8 +239,9 @@ TEST(GeneralRows, BadInputNamesTheStage) {
   nan_lo(1) = std::nan("");
   EXPECT_NE(message([&] { s.set_general_rows(1, D2, MatrixXd(), nan_lo, hi); }).find("NaN"),
             std::string::npos);
-  EXPECT_NE(message([&] { s.set_general_rows(1, D2, MatrixXd::Ones(2, 2), lo, hi); }).find("E must"),
-            std::string::npos);
+  EXPECT_NE(
+      message([&] { s.set_general_rows(1, D2, MatrixXd::Ones(2, 2), lo, hi); }).find("E must"),
+      std::string::npos);
   EXPECT_NE(message([&] { s.set_general_rows(9, D2, MatrixXd(), lo, hi); }).find("out of range"),
             std::string::npos);
   EXPECT_THROW(s.setup({.horizon = 5, .nx = 3, .nu = 1, .n_terminal = 0, .ng_max = -1}),

@@ -41,9 +41,7 @@ struct Mpc {
     for (const MatrixXd& D : Dg) m = std::max(m, static_cast<int>(D.rows()));
     return m;
   }
-  [[nodiscard]] int rows_at(int k) const {
-    return Dg.empty() ? 0 : static_cast<int>(Dg[k].rows());
-  }
+  [[nodiscard]] int rows_at(int k) const { return Dg.empty() ? 0 : static_cast<int>(Dg[k].rows()); }
 };
 
 // The data that the equality-constrained factorisation depends on (the
@@ -63,8 +61,7 @@ void set_general(const Mpc& p, Solver& s) {
 
 template <class Solver>
 void load(const Mpc& p, Solver& s, const MpcQpConfig& opt = {}) {
-  s.setup({.horizon = p.N, .nx = p.nx, .nu = p.nu, .n_terminal = p.nt, .ng_max = p.ng_max()},
-          opt);
+  s.setup({.horizon = p.N, .nx = p.nx, .nu = p.nu, .n_terminal = p.nt, .ng_max = p.ng_max()}, opt);
   set_data(p, s);
   set_general(p, s);
   for (int k = 0; k < p.N; ++k) s.set_input_bounds(k, p.ulb[k], p.uub[k]);
@@ -299,8 +296,7 @@ KktResiduals kkt_residuals(const Mpc& p, const Solver& s) {
     VectorXd gu = p.R[k] * u + p.S[k] * x + p.r[k] +
                   p.B[k].transpose() * VectorXd(s.costate(k + 1)) - ll + lu;
     if (p.rows_at(k) > 0 && p.Eg[k].size() > 0)
-      gu -= p.Eg[k].transpose() *
-            (s.general_lower_multiplier(k) - s.general_upper_multiplier(k));
+      gu -= p.Eg[k].transpose() * (s.general_lower_multiplier(k) - s.general_upper_multiplier(k));
     stat = std::max(stat, gu.lpNorm<Eigen::Infinity>());
     for (int i = 0; i < p.nu; ++i) {
       dual = std::min({dual, ll(i), lu(i)});
@@ -329,8 +325,7 @@ KktResiduals kkt_residuals(const Mpc& p, const Solver& s) {
       gx += p.C.transpose() * VectorXd(s.terminal_multiplier());
     }
     if (p.rows_at(k) > 0)
-      gx -= p.Dg[k].transpose() *
-            (s.general_lower_multiplier(k) - s.general_upper_multiplier(k));
+      gx -= p.Dg[k].transpose() * (s.general_lower_multiplier(k) - s.general_upper_multiplier(k));
     stat = std::max(stat, gx.lpNorm<Eigen::Infinity>());
     for (int i = 0; i < p.nx; ++i) {
       dual = std::min({dual, ll(i), lu(i)});

@@ -157,8 +157,7 @@ class MpcGuidance final : public Guidance {
   // Solve, then re-linearise about the plan and solve again while it moved
   // more than succession_tolerance_m (at most max_successions times); the
   // plan is checked against every obstacle. warm_shift: of the first solve.
-  bool successions(int horizon, bool warm, int warm_shift, int max_successions,
-                   GuidanceStep& step);
+  bool successions(int horizon, bool warm, int warm_shift, int max_successions, GuidanceStep& step);
   void plan_before_departure();
   [[nodiscard]] world::Route find_route(const Eigen::Vector3d& from_m) const;
   void store_planned_positions(int horizon);
@@ -186,8 +185,8 @@ class MpcGuidance final : public Guidance {
   ObstacleRows rows_;
   world::Route route_;
   std::vector<Eigen::Vector3d> p_lin_, plan_p_, trial_p_;
-  int plan_n_ = 0;         ///< stages of plan_p_ (0: no plan)
-  bool preflight_ = false;  ///< plan_p_ is the pre-flight plan (starts at departure)
+  int plan_n_ = 0;                     ///< stages of plan_p_ (0: no plan)
+  bool preflight_ = false;             ///< plan_p_ is the pre-flight plan (starts at departure)
   std::string_view obstacle_failure_;  ///< why the last plan() failed with obstacles
 };
 

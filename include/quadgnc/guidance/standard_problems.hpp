@@ -18,9 +18,11 @@
 //                             scenarios/obstacle-forest.toml: general rows
 // The obstacle problems carry the rows of one linearisation (the route of
 // world::plan_route, clearance 0.577 m: the Borea's radius plus the default
-// margin; tracking-forest-N50 its first 4 m), frozen: the receding-horizon run shifts them by one stage per
-// sample with the horizon (the last stage's rows repeated), as the in-loop
-// guidance would shift its linearisation.
+// margin; tracking-forest-N50 its first 4 m), frozen: the receding-horizon
+// run shifts them by one stage per sample with the horizon (the last
+// stage's rows repeated), as the in-loop guidance would shift its
+// linearisation.
+//
 // All: Ts = 0.1 s, the thesis bounds, a_{-1} = 0, at rest. References are
 // sampled at the stage times t0 + k Ts.
 //

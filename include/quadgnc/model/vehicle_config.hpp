@@ -37,8 +37,8 @@ struct VehicleConfig {
   double mass_kg = 1.49;
   /// Inertia about the centre of mass in the body frame (kg m^2).
   Eigen::Matrix3d inertia_kgm2 = Eigen::Vector3d(17.2e-3, 18.5e-3, 26.75e-3).asDiagonal();
-  double arm_length_m = 0.25;               ///< rotor radius r (frame diameter 0.5 m)
-  double propeller_diameter_m = 0.254;      ///< informative (not used by the dynamics)
+  double arm_length_m = 0.25;           ///< rotor radius r (frame diameter 0.5 m)
+  double propeller_diameter_m = 0.254;  ///< informative (not used by the dynamics)
   /// Radius of the sphere about the centre of mass that holds the whole
   /// vehicle (clearance to obstacles); 0 = arm_length_m plus half a propeller.
   double radius_m = 0.0;

@@ -70,9 +70,7 @@ struct Obstacle {
 struct Geofence {
   std::vector<Eigen::Vector2d> polygon_m;  ///< empty: no lateral fence
   double z_max_m = kInf;
-  [[nodiscard]] bool enabled() const noexcept {
-    return !polygon_m.empty() || z_max_m < kInf;
-  }
+  [[nodiscard]] bool enabled() const noexcept { return !polygon_m.empty() || z_max_m < kInf; }
 };
 /// Throws InputError ("geofence.polygon_m", "geofence.z_max_m") for fewer
 /// than 3 vertices, a self-intersecting polygon, non-finite values.
@@ -102,9 +100,7 @@ struct ForestConfig {
 struct ObstacleMap {
   std::vector<Obstacle> obstacles;
   Geofence geofence;
-  [[nodiscard]] bool empty() const noexcept {
-    return obstacles.empty() && !geofence.enabled();
-  }
+  [[nodiscard]] bool empty() const noexcept { return obstacles.empty() && !geofence.enabled(); }
 };
 
 /// Signed distance from p to the obstacle's surface (> 0 outside).
@@ -123,8 +119,8 @@ struct ObstacleMap {
 /// to surface distance to every obstacle and to the geofence boundary
 /// (negative: contact). `nearest` (optional) receives the index of the
 /// obstacle that sets it, or -1 for the geofence.
-[[nodiscard]] double clearance(const ObstacleMap& map, const Eigen::Vector3d& p_m,
-                               double radius_m, int* nearest = nullptr);
+[[nodiscard]] double clearance(const ObstacleMap& map, const Eigen::Vector3d& p_m, double radius_m,
+                               int* nearest = nullptr);
 
 /// The half-space n' p >= b (n a unit vector).
 struct HalfSpace {
@@ -152,9 +148,9 @@ struct HalfSpace {
 struct RouteConfig {
   double clearance_m = 0.6;   ///< vehicle radius plus margin: every route point this far clear
   double resolution_m = 0.2;  ///< grid cell
-  double z_min_m = 0.0;       ///< lowest centre height allowed (the ground plus what the caller wants)
-  double z_max_m = kInf;      ///< highest (the geofence's z_max taken as well)
-  double padding_m = 3.0;     ///< the search box: start, target and obstacles plus this
+  double z_min_m = 0.0;    ///< lowest centre height allowed (the ground plus what the caller wants)
+  double z_max_m = kInf;   ///< highest (the geofence's z_max taken as well)
+  double padding_m = 3.0;  ///< the search box: start, target and obstacles plus this
   int max_cells = 4'000'000;  ///< larger grids are coarsened to fit
 };
 struct Route {
