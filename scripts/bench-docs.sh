@@ -87,7 +87,12 @@ work="$(mktemp -d)"
 trap 'rm -f "$json"; rm -rf "$work"' EXIT
 for s in "${scenes[@]}"; do
   "$bin" run "$root/scenarios/$s.toml" --out "$work/$s" >/dev/null
-  "$bin" compare "$root/scenarios/$s.toml" --json >"$work/$s.compare.json"
+  # compare flies a [target]; a tracking scene has none (no polynomial row).
+  if grep -q '^\[target\]' "$root/scenarios/$s.toml"; then
+    "$bin" compare "$root/scenarios/$s.toml" --json >"$work/$s.compare.json"
+  else
+    echo '{"methods": []}' >"$work/$s.compare.json"
+  fi
 done
 "$bin" montecarlo "$root/scenarios/montecarlo-forest.toml" --runs 200 --out "$work/forest" --quiet
 /usr/bin/python3 - "$work" "$out" "${scenes[@]}" <<'PY'
