@@ -151,7 +151,7 @@ struct RouteConfig {
   double z_min_m = 0.0;    ///< lowest centre height allowed (the ground plus what the caller wants)
   double z_max_m = kInf;   ///< highest (the geofence's z_max taken as well)
   double padding_m = 3.0;  ///< the search box: start, target and obstacles plus this
-  int max_cells = 4'000'000;  ///< larger grids are coarsened to fit
+  int max_cells = 1'000'000;  ///< larger grids are coarsened to fit (bounds the search time)
 };
 struct Route {
   bool found = false;
