@@ -116,7 +116,9 @@ nlohmann::json mpc_plan_json(const flight::FlightConfig& config) {
   if (usable && f.max_position_rows > 0) {
     for (int k = 0; k <= step.horizon; ++k) {
       for (int i = 0; i < f.rows_at(k); ++i) {
-        const auto& r = f.position_rows[static_cast<std::size_t>(k * f.max_position_rows + i)];
+        const auto& r = f.position_rows[static_cast<std::size_t>(k) *
+                                            static_cast<std::size_t>(f.max_position_rows) +
+                                        static_cast<std::size_t>(i)];
         rows.push_back({{"stage", k}, {"n", vec(r.n_local)}, {"b_m", r.b_m}});
       }
     }

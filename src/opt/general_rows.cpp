@@ -71,7 +71,7 @@ int MpcQpEngine<NX, NU>::general_rows(int k) const {
 template <int NX, int NU>
 Eigen::VectorXd MpcQpEngine<NX, NU>::general_multiplier(int k, bool lower) const {
   check_stage(k, dims_.horizon, "general_multiplier");
-  return (lower ? bg_.ll : bg_.lu).segment(k * ngm_, ng_[k]);
+  return (lower ? bg_.ll : bg_.lu).segment(Eigen::Index{k} * ngm_, ng_[k]);
 }
 
 template <int NX, int NU>
@@ -80,7 +80,7 @@ void MpcQpEngine<NX, NU>::general_values(const Eigen::VectorXd& x, const Eigen::
   for (int k = 0; k <= n_; ++k) {
     const int m = ng_[k];
     if (m == 0) continue;
-    auto vk = v.segment(k * ngm_, m);
+    auto vk = v.segment(Eigen::Index{k} * ngm_, m);
     vk.noalias() = Dg_[k].topRows(m).lazyProduct(seg_x(x, k));
     if (k < n_) vk.noalias() += Eg_[k].topRows(m).lazyProduct(seg_u(u, k));
   }
