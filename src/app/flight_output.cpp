@@ -15,6 +15,9 @@ namespace {
 void add_vec(std::vector<std::string>& cols, const std::string& stem, const std::string& unit) {
   for (const char* axis : {"x", "y", "z"}) cols.push_back(stem + "_" + axis + "_" + unit);
 }
+nlohmann::json time_stats_json(const flight::SolveTimeStats& t) {
+  return {{"median", t.median_us}, {"p99", t.p99_us}, {"max", t.max_us}, {"count", t.count}};
+}
 }  // namespace
 
 std::vector<std::string> log_columns(int rotor_count, bool obstacles) {
@@ -143,10 +146,7 @@ nlohmann::json summary_json(const flight::FlightResult& result) {
   j["infeasible_solves"] = s.infeasible_solves;
   j["fallbacks"] = s.fallbacks;
   j["solver_retries"] = s.solver_retries;
-  j["solve_time_us"] = {{"median", s.solve_time.median_us},
-                        {"p99", s.solve_time.p99_us},
-                        {"max", s.solve_time.max_us},
-                        {"count", s.solve_time.count}};
+  j["solve_time_us"] = time_stats_json(s.solve_time);
   j["target_m"] = {result.target_m.x(), result.target_m.y(), result.target_m.z()};
   const auto& last = result.samples.back().p_local;
   j["final_position_m"] = {last.x(), last.y(), last.z()};
@@ -191,10 +191,7 @@ nlohmann::json summary_json(const flight::FlightResult& result) {
   j["geofence_violation_m"] = s.geofence_violation_m;
   j["path_length_m"] = s.path_length_m;
   j["obstacle_rows_max"] = s.obstacle_rows_max;
-  j["guidance_time_us"] = {{"median", s.guidance_time.median_us},
-                           {"p99", s.guidance_time.p99_us},
-                           {"max", s.guidance_time.max_us},
-                           {"count", s.guidance_time.count}};
+  j["guidance_time_us"] = time_stats_json(s.guidance_time);
   return j;
 }
 

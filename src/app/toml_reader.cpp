@@ -231,8 +231,8 @@ std::optional<std::vector<Eigen::Matrix<double, N, 1>>> TableReader::fixed_vec_l
   for (std::size_t i = 0; i < arr->size(); ++i) {
     const auto* row = arr->get(i)->as_array();
     if (row == nullptr || row->size() != N) {
-      fail(key, "element " + std::to_string(i) + " must be a " + std::to_string(N) + "-vector " +
-                    shape);
+      fail(key,
+           "element " + std::to_string(i) + " must be a " + std::to_string(N) + "-vector " + shape);
     }
     Eigen::Matrix<double, N, 1> v;
     for (int j = 0; j < N; ++j) {

@@ -103,7 +103,7 @@ class TableReader {
   // vec2_list, vec3_list: an array of N-vectors written as `shape`.
   template <int N>
   std::optional<std::vector<Eigen::Matrix<double, N, 1>>> fixed_vec_list(std::string_view key,
-                                                                        const char* shape);
+                                                                         const char* shape);
 
  private:
   const toml::node* lookup(std::string_view key);
