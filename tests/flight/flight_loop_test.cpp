@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include "quadgnc/world/obstacle_map.hpp"
 #include "support/allocation_counter.hpp"
 #include "thesis_configs.hpp"
 
@@ -78,8 +79,19 @@ TEST(FlightLoop, StepsOneGuidanceSampleAtATimeAndStopsAfterTheFinalState) {
   EXPECT_EQ(r.summary.status, "ok");
 }
 
+// The thesis TBVP around a pillar: obstacle rows, successions, the plan
+// check and the clearance at every physics step.
+FlightConfig tbvp_pillar() {
+  FlightConfig c = thesis_tbvp();
+  c.name = "tbvp-pillar";
+  c.obstacles.obstacles.push_back(
+      world::make_cylinder({5.0, 5.0}, 1.0, 0.0, world::kInf, "obstacles[0]"));
+  return c;
+}
+
 TEST(FlightLoop, StepAllocatesNothingAfterTheFirstSample) {
-  for (const FlightConfig& c : {thesis_polynomial(), hover_on_estimate(), thesis_tbvp()}) {
+  for (const FlightConfig& c :
+       {thesis_polynomial(), hover_on_estimate(), thesis_tbvp(), tbvp_pillar()}) {
     SCOPED_TRACE(c.name);
     FlightLoop loop(c);
     ASSERT_TRUE(loop.step());  // t = 0: the polynomial plan is made here
