@@ -181,7 +181,10 @@ bool MpcGuidance::linearisation(int horizon, const GuidanceInput& in) {
     return true;
   }
   if (config_.mode == MpcGuidanceConfig::Mode::kTracking) {
-    for (int k = 0; k <= horizon; ++k) at(p_lin_, k) = in.p_local;
+    // The reference over the horizon (from where the vehicle is): its
+    // segments bring the obstacles near the path it asks for into the rows.
+    at(p_lin_, 0) = in.p_local;
+    for (int k = 1; k <= horizon; ++k) at(p_lin_, k) = f_.pref_m[static_cast<std::size_t>(k)];
     return true;
   }
   // TBVP: along the route, from where the vehicle is (it hovered at the
@@ -245,7 +248,8 @@ bool MpcGuidance::successions(int horizon, bool warm, int warm_shift, int max_su
   // Checked over the stages the vehicle flies before the plan is renewed
   // several times (a stale plan, the fallback, would be flown open loop
   // there); a far tail that comes too close is the later samples' to mend.
-  const int checked = std::min(horizon, config_.plan_check_stages);
+  const int checked =
+      config_.plan_check_stages > 0 ? std::min(horizon, config_.plan_check_stages) : horizon;
   if (plan_clearance(config_.obstacles, trial_p_, checked) < config_.plan_clearance_min_m) {
     obstacle_failure_ = "plan_in_obstacle";
     return false;

@@ -36,13 +36,12 @@
 // shifted by one sample. The first TBVP linearisation follows a route
 // (world::plan_route, computed once at construction from start_m to the
 // target, the global step that picks the side of every obstacle); tracking
-// starts from the current position held over the horizon. When the plan
+// starts from its reference over the horizon. When the plan
 // moved more than succession_tolerance_m from its linearisation, the rows
 // are rebuilt about it and the sample solved again (at most max_successions
 // more solves). A plan is flown only if its samples and the chords between
 // them keep plan_clearance_min_m from every obstacle (all of them, not only
-// those in its rows) over its first plan_check_stages; else the fallback
-// flies, with the reason
+// those in its rows); else the fallback flies, with the reason
 // "plan_in_obstacle". No route at all (a window smaller than the vehicle):
 // the vehicle hovers where it is, reason "no_route".
 //
@@ -104,8 +103,10 @@ struct MpcGuidanceConfig {
   /// A plan whose samples or chords come closer than this is not flown
   /// (vehicle radius plus half the margin; <= obstacle_clearance_m).
   double plan_clearance_min_m = 0.477;
-  /// The check covers the plan's first this many stages (2 s at 0.1 s).
-  int plan_check_stages = 20;
+  /// The check covers the plan's first this many stages; 0: the whole plan
+  /// (a plan is also the next linearisation and the fallback's replay, so an
+  /// unchecked tail would be flown or linearised about later).
+  int plan_check_stages = 0;
   int obstacles_per_segment = 6;  ///< K of guidance/obstacle_rows.hpp
   int max_successions = 2;        ///< extra solves per sample
   double succession_tolerance_m = 0.3;
