@@ -240,7 +240,7 @@ void FlightConfig::check_obstacles() const {
   }
   world::validate(obstacles.geofence);
   if (obstacles.empty()) return;
-  const double needed = vehicle.collision_radius_m() + guidance.obstacle_margin_m;
+  const double needed = obstacle_clearance_m();
   auto check_point = [&](const Eigen::Vector3d& p, const char* field) {
     const std::string blocker = world::conflict_at(obstacles, p, needed);
     if (blocker.empty()) return;

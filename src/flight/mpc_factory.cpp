@@ -75,7 +75,7 @@ guidance::MpcGuidanceConfig mpc_guidance_config(const FlightConfig& c) {
   // Obstacles: clearance from the vehicle's surface (docs/obstacles.md).
   g.obstacles = c.obstacles;
   const double radius = c.vehicle.collision_radius_m();
-  g.obstacle_clearance_m = radius + c.guidance.obstacle_margin_m;
+  g.obstacle_clearance_m = c.obstacle_clearance_m();
   g.plan_clearance_min_m = radius + 0.5 * c.guidance.obstacle_margin_m;
   g.start_m = c.initial.position_m;
   g.route.z_min_m = std::isfinite(b.position_min_m.z()) ? b.position_min_m.z() : 0.0;

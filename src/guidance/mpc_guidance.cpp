@@ -263,7 +263,6 @@ bool MpcGuidance::successions(int horizon, bool warm, int warm_shift, int max_su
 void MpcGuidance::keep_plan() {
   solver_.accelerations(plan_a_);
   plan_index_ = 0;
-  preflight_ = false;
 }
 
 bool MpcGuidance::solve_tbvp(const GuidanceInput& in, GuidanceStep& step) {

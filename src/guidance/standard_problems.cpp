@@ -7,6 +7,7 @@
 
 #include "quadgnc/error.hpp"
 #include "quadgnc/guidance/obstacle_rows.hpp"
+#include "quadgnc/model/vehicle_config.hpp"
 
 namespace {
 // tracking-forest-N50: the part of the route its 5 s horizon plans over.
@@ -64,14 +65,15 @@ StandardProblem::StandardProblem(const std::string& name) : name_(name) {
 
 void StandardProblem::add_obstacle_rows(const world::ObstacleMap& map,
                                         const Eigen::Vector3d& goal_m, double lookahead_m) {
-  constexpr double kClearance = 0.377 + 0.2;  // Borea radius + default margin
+  // The Borea's radius plus the default guidance.obstacle_margin_m.
+  const double clearance_m = model::borea().collision_radius_m() + 0.2;
   world::RouteConfig rc;
-  rc.clearance_m = kClearance;
+  rc.clearance_m = clearance_m;
   const world::Route route = world::plan_route(map, initial_.p0_m, goal_m, rc);
   if (!route.found) throw InputError("problem", name_ + ": no route (" + route.reason + ")");
   ObstacleRows rows;
   const int N = initial_.horizon;
-  rows.setup(map, {.clearance_m = kClearance}, N);
+  rows.setup(map, {.clearance_m = clearance_m}, N);
   rows.size(initial_, N);
   // The route's first lookahead_m only (a tracking horizon covers part of
   // it): cut there, then sampled like the guidance's first linearisation.

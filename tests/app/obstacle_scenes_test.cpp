@@ -33,8 +33,8 @@ TEST_P(ObstacleScene, ArrivesWithoutContact) {
 INSTANTIATE_TEST_SUITE_P(Scenes, ObstacleScene,
                          ::testing::Values("obstacle-pillar", "obstacle-forest",
                                            "obstacle-wall-gap", "geofence-corridor"),
-                         [](const auto& info) {
-                           std::string n = info.param;
+                         [](const auto& param_info) {
+                           std::string n = param_info.param;
                            for (char& ch : n)
                              if (ch == '-') ch = '_';
                            return n;

@@ -216,6 +216,12 @@ struct FlightConfig {
   [[nodiscard]] double max_plausible_torque_Nm() const;
   static constexpr double kPlausibleWeights = 10.0;
 
+  /// The clearance the guidance keeps from obstacles and the geofence, and
+  /// that start and target need: vehicle radius plus the margin (m).
+  [[nodiscard]] double obstacle_clearance_m() const {
+    return vehicle.collision_radius_m() + guidance.obstacle_margin_m;
+  }
+
   /// The simulated vehicle: `vehicle` with model_errors applied.
   [[nodiscard]] model::VehicleConfig true_vehicle() const;
 };
